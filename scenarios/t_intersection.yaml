@@ -1,0 +1,36 @@
+# T-intersection, standard: a 12 m main corridor (1.2 m wide, along y = 0) with a
+# 5.4 m stem (1.2 m wide) going north from its middle. Corridors fit one agent
+# (radius 0.35 m). One agent comes down the stem heading west, the other comes
+# from the west heading up the stem: they share the west arm and the stem, so
+# one has to back out of the way (the paper's Fig. 2).
+#
+#   y = 6   +----------------+  +----------------+
+#           |################|  |################|
+#           |################|st|################|
+#   y = 0.6 |################|em|################|
+#           |  west arm        +      east arm    |
+#   y =-0.6 +-------------------------------------+
+#         x = -6          -0.6  0.6             x = 6
+name: t_intersection
+description: two agents meet at a T-junction whose arms fit only one
+dt: 0.1
+max_steps: 400
+seed: 0
+on_collision: stop
+boundary: {min: [-6.0, -0.6], max: [6.0, 6.0]}
+obstacles:
+  - {shape: rectangle, name: block_west, center: [-3.3, 3.3], size: [5.4, 5.4]}
+  - {shape: rectangle, name: block_east, center: [3.3, 3.3], size: [5.4, 5.4]}
+zones:
+  west: {min: [-6.0, -0.6], max: [-3.0, 0.6]}
+  east: {min: [3.0, -0.6], max: [6.0, 0.6]}
+  stem: {min: [-0.6, 3.0], max: [0.6, 6.0]}
+agents:
+  - name: down
+    profile: blind
+    start: {position: [0.0, 5.0]}
+    goal: {position: [-5.0, 0.0]}
+  - name: up
+    profile: blind
+    start: {position: [-5.0, 0.0]}
+    goal: {position: [0.0, 5.0]}

@@ -1,0 +1,47 @@
+//! Scenes and agent profiles compiled into the binary, so `ipgsim run NAME` and
+//! `profile: NAME` work from any directory. The files in `scenarios/` and `agents/`
+//! are the sources; a test checks that this list and those folders agree.
+
+macro_rules! embed {
+    ($dir:literal: $($name:literal),* $(,)?) => {
+        &[$(($name, include_str!(concat!("../", $dir, "/", $name, ".yaml")))),*]
+    };
+}
+
+/// Built-in scenes: (name, YAML).
+pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
+    "hallway_standard",
+    "hallway_wide",
+    "t_intersection",
+    "t_intersection_wide",
+    "intersection",
+    "intersection_wide",
+    "u_turn",
+    "u_turn_wide",
+);
+
+/// Built-in agent profiles: (name, YAML).
+pub const PROFILES: &[(&str, &str)] = embed!("agents":
+    "blind",
+    "blind_fast",
+    "external",
+);
+
+/// The scene run when `ipgsim run` gets no scene.
+pub const DEFAULT_SCENARIO: &str = "hallway_standard";
+
+pub fn scenario(name: &str) -> Option<&'static str> {
+    SCENARIOS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+pub fn profile(name: &str) -> Option<&'static str> {
+    PROFILES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+pub fn scenario_names() -> Vec<&'static str> {
+    SCENARIOS.iter().map(|(n, _)| *n).collect()
+}
+
+pub fn profile_names() -> Vec<&'static str> {
+    PROFILES.iter().map(|(n, _)| *n).collect()
+}

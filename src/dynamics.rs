@@ -1,0 +1,330 @@
+//! Agent state, controls, limits and the two motion models.
+//!
+//! One state layout serves both models: position, heading and signed speed.
+//! For a holonomic agent heading is the direction of its velocity and speed its
+//! magnitude, so [`State::velocity`] is exact for both.
+
+use crate::geometry::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Kinematic state of one agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Position x (m).
+    pub x: f64,
+    /// Position y (m).
+    pub y: f64,
+    /// Heading (rad).
+    pub theta: f64,
+    /// Signed forward speed (m/s); negative is reversing (unicycle only).
+    pub v: f64,
+}
+
+impl State {
+    pub fn new(x: f64, y: f64, theta: f64, v: f64) -> Self {
+        Self { x, y, theta, v }
+    }
+    pub fn position(&self) -> Vec2 {
+        Vec2::new(self.x, self.y)
+    }
+    /// Velocity vector (m/s).
+    pub fn velocity(&self) -> Vec2 {
+        let (s, c) = self.theta.sin_cos();
+        Vec2::new(self.v * c, self.v * s)
+    }
+    /// A state moving with velocity `vel`; keeps `heading` when `vel` is zero.
+    pub fn with_velocity(x: f64, y: f64, vel: Vec2, heading: f64) -> Self {
+        let speed = vel.norm();
+        let theta = if speed > 0.0 {
+            vel.y.atan2(vel.x)
+        } else {
+            heading
+        };
+        Self::new(x, y, theta, speed)
+    }
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite() && self.v.is_finite()
+    }
+}
+
+/// A control input. Which variant an agent takes depends on its [`Dynamics`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Control {
+    /// Unicycle input: acceleration `a` (m/s^2) and turn rate `w` (rad/s).
+    Unicycle { a: f64, w: f64 },
+    /// Holonomic input: the new velocity (m/s).
+    Velocity { vx: f64, vy: f64 },
+}
+
+impl Control {
+    pub fn is_finite(&self) -> bool {
+        match *self {
+            Control::Unicycle { a, w } => a.is_finite() && w.is_finite(),
+            Control::Velocity { vx, vy } => vx.is_finite() && vy.is_finite(),
+        }
+    }
+}
+
+/// The motion model of an agent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    /// `x+ = x + dt*[v cos theta, v sin theta, w, a]` (explicit Euler, as in the paper).
+    #[default]
+    Unicycle,
+    /// The control is the new velocity, capped at `v_max`; `position += velocity*dt`.
+    Holonomic,
+}
+
+impl Dynamics {
+    pub fn name(self) -> &'static str {
+        match self {
+            Dynamics::Unicycle => "unicycle",
+            Dynamics::Holonomic => "holonomic",
+        }
+    }
+}
+
+/// Actuation limits of an agent.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Limits {
+    /// Lowest speed (m/s); negative allows reversing (unicycle). Default -0.5.
+    pub v_min: f64,
+    /// Highest speed (m/s). Default 1.5.
+    pub v_max: f64,
+    /// Largest |acceleration| (m/s^2). Default 1.5. Unicycle only.
+    pub a_max: f64,
+    /// Largest |turn rate| (rad/s). Default pi/2. Unicycle only.
+    pub w_max: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            v_min: -0.5,
+            v_max: 1.5,
+            a_max: 1.5,
+            w_max: std::f64::consts::FRAC_PI_2,
+        }
+    }
+}
+
+/// Why a set of limits is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LimitsError {
+    #[error("{field} must be > 0 (got {value})")]
+    NonPositive { field: &'static str, value: f64 },
+    #[error("v_min ({v_min}) must not exceed v_max ({v_max})")]
+    MinAboveMax { v_min: f64, v_max: f64 },
+}
+
+impl Limits {
+    /// Checks `v_max, a_max, w_max > 0` and `v_min <= v_max`.
+    pub fn validate(&self) -> Result<(), (&'static str, LimitsError)> {
+        for (field, value) in [
+            ("v_max", self.v_max),
+            ("a_max", self.a_max),
+            ("w_max", self.w_max),
+        ] {
+            if !(value > 0.0) {
+                return Err((field, LimitsError::NonPositive { field, value }));
+            }
+        }
+        if self.v_min > self.v_max {
+            return Err((
+                "v_min",
+                LimitsError::MinAboveMax {
+                    v_min: self.v_min,
+                    v_max: self.v_max,
+                },
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Why a control cannot be applied.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlError {
+    #[error("control has non-finite values: {0:?}")]
+    NonFinite(Control),
+    #[error("a {dynamics} agent cannot take a {got} control")]
+    WrongKind {
+        dynamics: &'static str,
+        got: &'static str,
+    },
+}
+
+impl Dynamics {
+    /// Advances `state` by one step of `dt` seconds under `control`, clamped to `limits`.
+    pub fn step(
+        self,
+        state: &State,
+        control: &Control,
+        limits: &Limits,
+        dt: f64,
+    ) -> Result<State, ControlError> {
+        if !control.is_finite() {
+            return Err(ControlError::NonFinite(*control));
+        }
+        match (self, *control) {
+            (Dynamics::Unicycle, Control::Unicycle { a, w }) => {
+                let a = a.clamp(-limits.a_max, limits.a_max);
+                let w = w.clamp(-limits.w_max, limits.w_max);
+                let (s, c) = state.theta.sin_cos();
+                Ok(State {
+                    x: state.x + dt * state.v * c,
+                    y: state.y + dt * state.v * s,
+                    theta: state.theta + dt * w,
+                    v: (state.v + dt * a).clamp(limits.v_min, limits.v_max),
+                })
+            }
+            (Dynamics::Holonomic, Control::Velocity { vx, vy }) => {
+                let mut vel = Vec2::new(vx, vy);
+                let speed = vel.norm();
+                if speed > limits.v_max {
+                    vel *= limits.v_max / speed;
+                }
+                Ok(State::with_velocity(
+                    state.x + dt * vel.x,
+                    state.y + dt * vel.y,
+                    vel,
+                    state.theta,
+                ))
+            }
+            (d, c) => Err(ControlError::WrongKind {
+                dynamics: d.name(),
+                got: match c {
+                    Control::Unicycle { .. } => "unicycle (a, w)",
+                    Control::Velocity { .. } => "velocity",
+                },
+            }),
+        }
+    }
+
+    /// The control that slows the agent to a stop as fast as its limits allow,
+    /// without turning. Used when a planner fails.
+    pub fn brake(self, state: &State, limits: &Limits, dt: f64) -> Control {
+        match self {
+            Dynamics::Unicycle => Control::Unicycle {
+                a: (-state.v / dt).clamp(-limits.a_max, limits.a_max),
+                w: 0.0,
+            },
+            Dynamics::Holonomic => Control::Velocity { vx: 0.0, vy: 0.0 },
+        }
+    }
+
+    /// A control that leaves a resting agent at rest.
+    pub fn zero_control(self) -> Control {
+        match self {
+            Dynamics::Unicycle => Control::Unicycle { a: 0.0, w: 0.0 },
+            Dynamics::Holonomic => Control::Velocity { vx: 0.0, vy: 0.0 },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unicycle_matches_paper_euler_step() {
+        let s = State::new(1.0, 2.0, 0.3, 0.8);
+        let l = Limits::default();
+        let n = Dynamics::Unicycle
+            .step(&s, &Control::Unicycle { a: 0.5, w: -0.2 }, &l, 0.1)
+            .unwrap();
+        assert_eq!(n.x, 1.0 + 0.1 * 0.8 * 0.3f64.cos());
+        assert_eq!(n.y, 2.0 + 0.1 * 0.8 * 0.3f64.sin());
+        assert_eq!(n.theta, 0.3 - 0.02);
+        assert_eq!(n.v, 0.8 + 0.05);
+    }
+
+    #[test]
+    fn unicycle_respects_limits() {
+        let l = Limits {
+            v_min: -0.2,
+            v_max: 1.0,
+            a_max: 1.0,
+            w_max: 0.5,
+        };
+        let s = State::new(0.0, 0.0, 0.0, 0.95);
+        let n = Dynamics::Unicycle
+            .step(&s, &Control::Unicycle { a: 10.0, w: 10.0 }, &l, 0.1)
+            .unwrap();
+        assert_eq!(n.v, 1.0, "speed capped at v_max");
+        assert!((n.theta - 0.05).abs() < 1e-15, "turn rate capped at w_max");
+        let s = State::new(0.0, 0.0, 0.0, -0.15);
+        let n = Dynamics::Unicycle
+            .step(&s, &Control::Unicycle { a: -1.0, w: 0.0 }, &l, 0.1)
+            .unwrap();
+        assert_eq!(n.v, -0.2, "reverse capped at v_min");
+    }
+
+    #[test]
+    fn holonomic_caps_speed_and_moves_with_new_velocity() {
+        let l = Limits {
+            v_max: 2.0,
+            ..Limits::default()
+        };
+        let s = State::new(0.0, 0.0, 0.0, 0.0);
+        let n = Dynamics::Holonomic
+            .step(&s, &Control::Velocity { vx: 3.0, vy: 4.0 }, &l, 0.25)
+            .unwrap();
+        assert!((n.v - 2.0).abs() < 1e-15);
+        let vel = n.velocity();
+        assert!((vel.x - 1.2).abs() < 1e-12 && (vel.y - 1.6).abs() < 1e-12);
+        assert!((n.x - 0.3).abs() < 1e-12 && (n.y - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn wrong_or_non_finite_controls_are_errors() {
+        let s = State::new(0.0, 0.0, 0.0, 0.0);
+        let l = Limits::default();
+        assert!(matches!(
+            Dynamics::Unicycle.step(&s, &Control::Velocity { vx: 1.0, vy: 0.0 }, &l, 0.1),
+            Err(ControlError::WrongKind { .. })
+        ));
+        assert!(matches!(
+            Dynamics::Unicycle.step(
+                &s,
+                &Control::Unicycle {
+                    a: f64::NAN,
+                    w: 0.0
+                },
+                &l,
+                0.1
+            ),
+            Err(ControlError::NonFinite(_))
+        ));
+    }
+
+    #[test]
+    fn brake_stops_within_limits() {
+        let l = Limits::default();
+        let mut s = State::new(0.0, 0.0, 0.0, 1.4);
+        for _ in 0..20 {
+            let c = Dynamics::Unicycle.brake(&s, &l, 0.1);
+            s = Dynamics::Unicycle.step(&s, &c, &l, 0.1).unwrap();
+        }
+        assert!(s.v.abs() < 1e-12);
+    }
+
+    #[test]
+    fn limits_validation() {
+        assert!(Limits::default().validate().is_ok());
+        let bad = Limits {
+            v_min: 2.0,
+            v_max: 1.0,
+            ..Limits::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().0, "v_min");
+        let bad = Limits {
+            a_max: 0.0,
+            ..Limits::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().0, "a_max");
+    }
+}

@@ -1,0 +1,40 @@
+//! ipgsim: simulate, learn from and evaluate interactive navigation.
+//!
+//! Reactive agents (imagined-potential-game, ORCA, blind, user-defined and
+//! externally driven) share YAML-described scenes: hallways, T-junctions and
+//! crossings where plain collision avoidance deadlocks.
+//!
+//! ```no_run
+//! let scene = ipgsim::Scene::load("scenarios/hallway_wide.yaml")?;
+//! let mut sim = scene.simulation()?;
+//! sim.run(|_| {});
+//! for a in &scene.agents {
+//!     println!("{}: {:?}", a.spec.name, sim.outcome(a.spec.id));
+//! }
+//! # Ok::<(), ipgsim::SceneError>(())
+//! ```
+//!
+//! See `ARCHITECTURE.md` for the map of modules and one step.
+
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod agent;
+pub mod app;
+pub mod builtin;
+pub mod dynamics;
+pub mod geometry;
+pub mod map;
+pub mod output;
+pub mod planner;
+pub mod route;
+pub mod scene;
+pub mod sim;
+pub mod spatial;
+
+pub use agent::{AgentId, AgentSpec, Goal, Perception};
+pub use dynamics::{Control, Dynamics, Limits, State};
+pub use map::Map;
+pub use planner::{Observation, Plan, Planner, PlannerConfig};
+pub use scene::{Scene, SceneError};
+pub use sim::{SimSettings, Simulation};

@@ -1,0 +1,293 @@
+//! Episode outputs: trajectory CSV, episode JSON, SVG picture.
+//!
+//! Every file is written whole or not at all: content goes to a temporary file
+//! beside the target, which is renamed over it only once complete.
+
+mod svg;
+
+pub use svg::render_svg;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::agent::AgentId;
+use crate::scene::Scene;
+use crate::sim::{EndReason, Event, Outcome, Simulation};
+
+/// A file being written: invisible under its final name until [`AtomicFile::commit`].
+pub struct AtomicFile {
+    target: PathBuf,
+    tmp: PathBuf,
+    out: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    pub fn create(target: &Path) -> std::io::Result<Self> {
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let tmp = target.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        let f = File::create(&tmp)?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            tmp,
+            out: Some(BufWriter::new(f)),
+        })
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let out = self.out.take().expect("committed once");
+        let f = out.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&self.tmp, &self.target)
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.out.as_mut().expect("not committed").write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+/// The header of `trajectory.csv`.
+pub const TRAJECTORY_HEADER: &str = "step,time,agent,name,x,y,theta,v,vx,vy,status";
+
+/// Streams one CSV row per present agent per step and keeps the positions for the picture.
+pub struct TrajectoryRecorder {
+    csv: Option<AtomicFile>,
+    /// Per agent: (step, x, y) of every recorded row.
+    pub paths: Vec<Vec<(u64, f64, f64)>>,
+}
+
+impl TrajectoryRecorder {
+    /// Records to `csv` (or only in memory when `None`), starting with the initial state.
+    pub fn new(csv: Option<&Path>, sim: &Simulation) -> std::io::Result<Self> {
+        let csv = match csv {
+            Some(p) => {
+                let mut f = AtomicFile::create(p)?;
+                writeln!(f, "{TRAJECTORY_HEADER}")?;
+                Some(f)
+            }
+            None => None,
+        };
+        let mut r = Self {
+            csv,
+            paths: vec![Vec::new(); sim.world().agents.len()],
+        };
+        r.record(sim)?;
+        Ok(r)
+    }
+
+    /// Records the current step.
+    pub fn record(&mut self, sim: &Simulation) -> std::io::Result<()> {
+        let w = sim.world();
+        let t = sim.time();
+        for (i, a) in w.agents.iter().enumerate() {
+            if !w.status[i].is_present() && !self.just_removed(sim, i) {
+                continue;
+            }
+            let s = w.states[i];
+            self.paths[i].push((w.step, s.x, s.y));
+            if let Some(f) = &mut self.csv {
+                let vel = s.velocity();
+                let status = serde_json::to_value(w.status[i])
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default();
+                writeln!(
+                    f,
+                    "{},{},{},{},{},{},{},{},{},{},{}",
+                    w.step,
+                    t,
+                    a.id,
+                    csv_field(&a.name),
+                    s.x,
+                    s.y,
+                    s.theta,
+                    s.v,
+                    vel.x,
+                    vel.y,
+                    status
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    // The step an agent is removed still gets its final row.
+    fn just_removed(&self, sim: &Simulation, i: usize) -> bool {
+        sim.metrics()[i].reached_step == Some(sim.world().step)
+    }
+
+    /// Completes the CSV file.
+    pub fn finish(self) -> std::io::Result<Vec<Vec<(u64, f64, f64)>>> {
+        if let Some(f) = self.csv {
+            f.commit()?;
+        }
+        Ok(self.paths)
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// One agent's result in `episode.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentReport {
+    pub id: AgentId,
+    pub name: String,
+    /// Planner type, e.g. `blind`.
+    pub planner: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    pub outcome: Outcome,
+    /// Seconds from the start to reaching the goal (null if never reached).
+    pub time_to_goal: Option<f64>,
+    /// Distance travelled (m).
+    pub path_length: f64,
+    /// Smallest clearance to any agent, obstacle or the boundary (m; negative = overlap;
+    /// null if nothing was ever near).
+    pub min_clearance: Option<f64>,
+    pub min_agent_clearance: Option<f64>,
+    pub min_obstacle_clearance: Option<f64>,
+    pub planner_errors: u64,
+}
+
+/// `episode.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeReport {
+    pub scene: String,
+    pub source: String,
+    pub seed: u64,
+    pub dt: f64,
+    /// Steps simulated.
+    pub steps: u64,
+    /// Simulated seconds.
+    pub time: f64,
+    pub end_reason: EndReason,
+    pub agents: Vec<AgentReport>,
+    pub events: Vec<Event>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl EpisodeReport {
+    /// Summarises a finished (or stopped) simulation of `scene`.
+    pub fn new(scene: &Scene, sim: &Simulation) -> Self {
+        let dt = sim.settings().dt;
+        let agents = scene
+            .agents
+            .iter()
+            .map(|a| {
+                let m = sim.metrics()[a.spec.id.0];
+                AgentReport {
+                    id: a.spec.id,
+                    name: a.spec.name.clone(),
+                    planner: a.planner_type().to_string(),
+                    profile: a.profile.clone(),
+                    outcome: sim.outcome(a.spec.id),
+                    time_to_goal: m.reached_step.map(|s| s as f64 * dt),
+                    path_length: m.path_length,
+                    min_clearance: finite(m.min_clearance()),
+                    min_agent_clearance: finite(m.min_agent_clearance),
+                    min_obstacle_clearance: finite(m.min_obstacle_clearance),
+                    planner_errors: m.planner_errors,
+                }
+            })
+            .collect();
+        Self {
+            scene: scene.name.clone(),
+            source: scene.source.clone(),
+            seed: scene.seed,
+            dt,
+            steps: sim.world().step,
+            time: sim.time(),
+            end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
+            agents,
+            events: sim.events().to_vec(),
+        }
+    }
+
+    /// A plain-text table, one row per agent.
+    pub fn summary_table(&self) -> String {
+        let mut rows = vec![[
+            "id".to_string(),
+            "name".into(),
+            "planner".into(),
+            "outcome".into(),
+            "time_to_goal_s".into(),
+            "path_m".into(),
+            "min_clearance_m".into(),
+        ]];
+        let opt = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.p$}")).unwrap_or("-".into());
+        for a in &self.agents {
+            rows.push([
+                a.id.to_string(),
+                a.name.clone(),
+                a.planner.clone(),
+                serde_json::to_value(a.outcome)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default(),
+                opt(a.time_to_goal, 1),
+                format!("{:.2}", a.path_length),
+                opt(a.min_clearance, 3),
+            ]);
+        }
+        let widths: Vec<usize> = (0..7)
+            .map(|c| rows.iter().map(|r| r[c].chars().count()).max().unwrap_or(0))
+            .collect();
+        let mut out = String::new();
+        for r in &rows {
+            let line: Vec<String> = r
+                .iter()
+                .zip(&widths)
+                .map(|(cell, w)| format!("{cell:<w$}"))
+                .collect();
+            out.push_str(line.join("  ").trim_end());
+            out.push('\n');
+        }
+        let collisions = self.events.iter().filter(|e| e.kind.is_collision()).count();
+        out.push_str(&format!(
+            "{} steps ({:.1} s), ended: {}, collision events: {collisions}\n",
+            self.steps,
+            self.time,
+            serde_json::to_value(self.end_reason)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default()
+        ));
+        out
+    }
+}

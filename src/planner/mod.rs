@@ -1,0 +1,213 @@
+//! The planner interface: what an agent sees ([`Observation`]), what it decides
+//! ([`Plan`]), and how a scene file names and builds planners ([`PlannerConfig`]).
+//!
+//! A program that embeds ipgsim adds its own planner type by implementing
+//! [`PlannerConfig`] with `#[typetag::serde(name = "my_type")]` in its own crate;
+//! scenes then use `planner: {type: my_type, ...}` exactly like a built-in.
+
+mod blind;
+mod external;
+
+pub use blind::{Blind, BlindConfig};
+pub use external::{External, ExternalConfig, WhenUnset};
+
+use crate::agent::{AgentId, Goal};
+use crate::dynamics::{Control, Dynamics, Limits, State};
+use crate::map::Map;
+
+/// The ego agent as it knows itself.
+#[derive(Debug, Clone, Copy)]
+pub struct EgoView {
+    pub id: AgentId,
+    pub state: State,
+    pub radius: f64,
+    pub goal: Goal,
+    pub limits: Limits,
+    pub dynamics: Dynamics,
+}
+
+/// Another agent as the ego perceives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObservedAgent {
+    pub id: AgentId,
+    /// Its current state; [`State::velocity`] gives its velocity.
+    pub state: State,
+    pub radius: f64,
+    /// The ego's estimate of its goal (the true goal, as the paper assumes).
+    pub goal_estimate: Goal,
+    /// True once it reached its goal or was frozen: it will not move again.
+    pub is_static: bool,
+}
+
+/// What a planner gets each step: one consistent snapshot of the world.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// Step index (0 = first decision).
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Step length (s).
+    pub dt: f64,
+    pub ego: EgoView,
+    /// Visible agents, nearest first (ties by id).
+    pub others: &'a [ObservedAgent],
+    pub map: &'a Map,
+}
+
+/// A predicted trajectory of another agent, as the planner imagined it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    pub agent: AgentId,
+    pub states: Vec<State>,
+}
+
+/// What a planner decided.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The control applied this step.
+    pub control: Control,
+    /// The ego's planned trajectory (may be empty).
+    pub trajectory: Vec<State>,
+    /// Trajectories the planner predicted for others (may be empty).
+    pub predictions: Vec<Prediction>,
+    /// Named numbers for diagnosis: cost terms, iterations, ...
+    pub diagnostics: Vec<(String, f64)>,
+    /// A solver status word, e.g. `converged`, `max_iterations`.
+    pub status: Option<String>,
+}
+
+impl Plan {
+    /// A plan with only a control.
+    pub fn control(control: Control) -> Self {
+        Self {
+            control,
+            trajectory: Vec::new(),
+            predictions: Vec::new(),
+            diagnostics: Vec::new(),
+            status: None,
+        }
+    }
+    pub fn with_status(mut self, status: impl Into<String>) -> Self {
+        self.status = Some(status.into());
+        self
+    }
+    /// The named diagnostic value, if present.
+    pub fn diagnostic(&self, name: &str) -> Option<f64> {
+        self.diagnostics
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// A planner could not decide. The simulation brakes the agent and records why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct PlannerError(pub String);
+
+/// A decision-maker for one agent. Only [`Planner::plan`] is required.
+pub trait Planner: Send {
+    /// Decides this step's control from one observation.
+    fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError>;
+
+    /// Forgets any memory (warm starts, deadlock counters). Default: nothing to forget.
+    fn reset(&mut self) {}
+
+    /// The external-control hook, for planners an embedding program drives.
+    fn as_external(&mut self) -> Option<&mut External> {
+        None
+    }
+}
+
+/// What a planner is built for.
+#[derive(Debug, Clone, Copy)]
+pub struct BuildContext<'a> {
+    pub id: AgentId,
+    pub name: &'a str,
+    pub radius: f64,
+    pub dynamics: Dynamics,
+    pub limits: Limits,
+    /// Step length (s).
+    pub dt: f64,
+    /// A seed for this agent's randomness, derived from the scene seed and the agent id.
+    pub seed: u64,
+}
+
+/// A planner configuration that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct ConfigError {
+    /// The offending field inside the planner config, e.g. `heading_gain`.
+    pub field: String,
+    pub message: String,
+}
+
+impl ConfigError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// A planner type as a scene file names it (`planner: {type: NAME, ...}`).
+///
+/// Implementors derive `Serialize`/`Deserialize` with `#[serde(deny_unknown_fields)]`
+/// and register with `#[typetag::serde(name = "NAME")]`.
+#[typetag::serde(tag = "type")]
+pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
+    /// Checks the parameters and makes a planner for one agent.
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError>;
+}
+
+/// The planner type names registered in this binary (built-ins and any linked user types).
+pub fn registered_planner_types() -> Vec<String> {
+    // typetag keeps its registry private; its "unknown variant" error lists every
+    // registered name in serde's fixed wording, so ask it with an impossible tag.
+    let probe = serde_json::json!({ "type": "\u{0}" });
+    let err = match serde_json::from_value::<Box<dyn PlannerConfig>>(probe) {
+        Ok(_) => return Vec::new(),
+        Err(e) => e.to_string(),
+    };
+    parse_expected_variants(&err)
+}
+
+pub(crate) fn parse_expected_variants(msg: &str) -> Vec<String> {
+    let Some(rest) = msg.split("expected ").nth(1) else {
+        return Vec::new();
+    };
+    let rest = rest.strip_prefix("one of ").unwrap_or(rest);
+    rest.split(", ")
+        .filter_map(|s| {
+            let s = s.trim();
+            let start = s.find('`')?;
+            let end = s[start + 1..].find('`')?;
+            Some(s[start + 1..start + 1 + end].to_string())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_types_are_listed() {
+        let names = registered_planner_types();
+        assert!(names.contains(&"blind".to_string()), "{names:?}");
+        assert!(names.contains(&"external".to_string()), "{names:?}");
+    }
+
+    #[test]
+    fn parses_serde_variant_lists() {
+        assert_eq!(
+            parse_expected_variants("unknown variant `x`, expected one of `a`, `b`"),
+            vec!["a", "b"]
+        );
+        assert_eq!(
+            parse_expected_variants("unknown variant `x`, expected `a`"),
+            vec!["a"]
+        );
+    }
+}

@@ -1,0 +1,266 @@
+//! Shortest routes around static obstacles (agents ignored): grid A* on the map
+//! inflated by a clearance, then shortened by line-of-sight string pulling.
+//!
+//! Used by agents that need a global reference path (blind agents, preferred
+//! velocities of ORCA agents) in maps where the straight line to the goal runs
+//! through walls.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use crate::geometry::Vec2;
+use crate::map::Map;
+
+/// Longest grid side (cells); coarser cells are used on larger maps.
+const MAX_CELLS_PER_SIDE: f64 = 400.0;
+/// Finest grid cell (m).
+const MIN_CELL: f64 = 0.05;
+
+/// Smallest distance from `p` to any obstacle or the boundary edge (m).
+fn clearance(map: &Map, p: Vec2) -> f64 {
+    map.obstacle_distance(p).0.min(map.boundary_clearance(p))
+}
+
+/// True when every point of segment `a`-`b` keeps at least `c` from obstacles and boundary.
+pub fn segment_is_clear(map: &Map, a: Vec2, b: Vec2, c: f64, step: f64) -> bool {
+    let len = (b - a).norm();
+    let n = (len / step).ceil().max(1.0) as usize;
+    (0..=n).all(|k| clearance(map, a + (b - a) * (k as f64 / n as f64)) >= c)
+}
+
+#[derive(Copy, Clone, PartialEq)]
+struct Open {
+    f: f64,
+    g: f64,
+    cell: usize,
+}
+impl Eq for Open {}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on f, then larger g (deeper), then lower cell index: fully deterministic.
+        o.f.total_cmp(&self.f)
+            .then(self.g.total_cmp(&o.g))
+            .then(o.cell.cmp(&self.cell))
+    }
+}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// A route from `start` to `goal` keeping `clearance` (m) from obstacles where possible:
+/// the waypoints after `start`, ending with `goal`. Falls back to smaller clearances
+/// (down to `min_clearance`), then to the straight line.
+pub fn plan_route(
+    map: &Map,
+    start: Vec2,
+    goal: Vec2,
+    clearance: f64,
+    min_clearance: f64,
+) -> Vec<Vec2> {
+    let b = map.boundary;
+    let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
+    if segment_is_clear(map, start, goal, min_clearance, cell * 0.5) {
+        return vec![goal];
+    }
+    let mut c = clearance;
+    loop {
+        if let Some(path) = grid_route(map, start, goal, c, cell) {
+            return path;
+        }
+        if c <= min_clearance {
+            break;
+        }
+        c = (c - 0.5 * (clearance - min_clearance).max(0.05)).max(min_clearance);
+    }
+    vec![goal]
+}
+
+fn grid_route(map: &Map, start: Vec2, goal: Vec2, c: f64, cell: f64) -> Option<Vec<Vec2>> {
+    let b = map.boundary;
+    let nx = (b.width() / cell).ceil() as usize;
+    let ny = (b.height() / cell).ceil() as usize;
+    let center = |i: usize| {
+        Vec2::new(
+            b.min[0] + ((i % nx) as f64 + 0.5) * cell,
+            b.min[1] + ((i / nx) as f64 + 0.5) * cell,
+        )
+    };
+    let index = |p: Vec2| {
+        let ix = (((p.x - b.min[0]) / cell).floor() as isize).clamp(0, nx as isize - 1) as usize;
+        let iy = (((p.y - b.min[1]) / cell).floor() as isize).clamp(0, ny as isize - 1) as usize;
+        iy * nx + ix
+    };
+    let free: Vec<bool> = (0..nx * ny)
+        .map(|i| clearance(map, center(i)) >= c)
+        .collect();
+    let (s, g) = (index(start), index(goal));
+    // The start and goal cells may sit closer to a wall than `c`: connect them anyway.
+    let passable = |i: usize| free[i] || i == s || i == g;
+    let h = |i: usize| {
+        let d = center(i) - center(g);
+        let (dx, dy) = (d.x.abs(), d.y.abs());
+        dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
+    };
+    let mut dist = vec![f64::INFINITY; nx * ny];
+    let mut parent = vec![usize::MAX; nx * ny];
+    let mut heap = BinaryHeap::new();
+    dist[s] = 0.0;
+    heap.push(Open {
+        f: h(s),
+        g: 0.0,
+        cell: s,
+    });
+    while let Some(Open { g: gc, cell: u, .. }) = heap.pop() {
+        if u == g {
+            break;
+        }
+        if gc > dist[u] {
+            continue;
+        }
+        let (ux, uy) = ((u % nx) as isize, (u / nx) as isize);
+        for (dx, dy) in [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ] {
+            let (vx, vy) = (ux + dx, uy + dy);
+            if vx < 0 || vy < 0 || vx >= nx as isize || vy >= ny as isize {
+                continue;
+            }
+            let v = vy as usize * nx + vx as usize;
+            if !passable(v) {
+                continue;
+            }
+            // No corner cutting on diagonals.
+            if dx != 0 && dy != 0 {
+                let a = uy as usize * nx + vx as usize;
+                let bb = vy as usize * nx + ux as usize;
+                if !passable(a) || !passable(bb) {
+                    continue;
+                }
+            }
+            let step = if dx != 0 && dy != 0 {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            } * cell;
+            let nd = gc + step;
+            if nd < dist[v] {
+                dist[v] = nd;
+                parent[v] = u;
+                heap.push(Open {
+                    f: nd + h(v),
+                    g: nd,
+                    cell: v,
+                });
+            }
+        }
+    }
+    if !dist[g].is_finite() {
+        return None;
+    }
+    let mut cells = vec![g];
+    while *cells.last()? != s {
+        cells.push(parent[*cells.last()?]);
+    }
+    cells.reverse();
+    let mut pts: Vec<Vec2> = cells.iter().map(|&i| center(i)).collect();
+    pts[0] = start;
+    *pts.last_mut()? = goal;
+    // String pulling: from each kept point jump to the farthest point still in clear view.
+    let check = |a: Vec2, bpt: Vec2| {
+        segment_is_clear(map, a, bpt, c.min(clearance_at(map, a, bpt)), cell * 0.5)
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k + 1 < pts.len() {
+        let mut far = k + 1;
+        for j in (k + 2..pts.len()).rev() {
+            if check(pts[k], pts[j]) {
+                far = j;
+                break;
+            }
+        }
+        out.push(pts[far]);
+        k = far;
+    }
+    Some(out)
+}
+
+// Start and goal may be closer to a wall than the wanted clearance; accept segments
+// that touch them no worse than their own clearance.
+fn clearance_at(map: &Map, a: Vec2, b: Vec2) -> f64 {
+    clearance(map, a).min(clearance(map, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Aabb, Shape};
+    use crate::map::Obstacle;
+
+    fn t_map() -> Map {
+        Map::new(
+            Aabb {
+                min: [-6.0, -0.6],
+                max: [6.0, 6.0],
+            },
+            vec![
+                Obstacle::new(
+                    None,
+                    Shape::Rectangle {
+                        center: [-3.3, 3.3],
+                        size: [5.4, 5.4],
+                        angle: 0.0,
+                    },
+                )
+                .unwrap(),
+                Obstacle::new(
+                    None,
+                    Shape::Rectangle {
+                        center: [3.3, 3.3],
+                        size: [5.4, 5.4],
+                        angle: 0.0,
+                    },
+                )
+                .unwrap(),
+            ],
+        )
+    }
+
+    #[test]
+    fn straight_when_clear() {
+        let m = t_map();
+        let r = plan_route(&m, Vec2::new(-5.0, 0.0), Vec2::new(5.0, 0.0), 0.45, 0.35);
+        assert_eq!(r, vec![Vec2::new(5.0, 0.0)]);
+    }
+
+    #[test]
+    fn routes_around_the_t_corner_with_clearance() {
+        let m = t_map();
+        let start = Vec2::new(0.0, 5.0);
+        let goal = Vec2::new(-5.0, 0.0);
+        let r = plan_route(&m, start, goal, 0.45, 0.35);
+        assert!(r.len() >= 2, "needs a corner: {r:?}");
+        assert_eq!(*r.last().unwrap(), goal);
+        let mut prev = start;
+        let mut len = 0.0;
+        for &p in &r {
+            assert!(
+                segment_is_clear(&m, prev, p, 0.35, 0.01),
+                "{prev:?} -> {p:?}"
+            );
+            len += (p - prev).norm();
+            prev = p;
+        }
+        // The shortest route is about 5 + 5 m; grid detours stay small.
+        assert!(len < 10.5, "route length {len}");
+    }
+}

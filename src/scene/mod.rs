@@ -1,0 +1,807 @@
+//! Scene files: the YAML format, agent profiles, validation, and building a
+//! [`Simulation`] from a scene.
+//!
+//! Loading is three passes: the YAML is parsed (syntax, non-finite numbers), read
+//! into the typed [`SceneFile`] (unknown fields, types, planner types), then checked
+//! for meaning (sizes, limits, overlaps, bounds). Every error names the file, the
+//! line and column, and the field path.
+
+mod locate;
+mod yaml;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{AgentId, AgentSpec, Goal, Perception};
+use crate::builtin;
+use crate::dynamics::{Dynamics, Limits, State};
+use crate::geometry::{Aabb, Shape, Vec2};
+use crate::map::{Map, Obstacle};
+use crate::planner::{BuildContext, Planner, PlannerConfig};
+use crate::sim::{OnCollision, OnGoal, OnPlannerError, SimSettings, Simulation};
+
+pub use locate::SpanTree;
+
+/// A scene that cannot be used, and where.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub struct SceneError {
+    /// The file (or `builtin:NAME`).
+    pub file: String,
+    /// 1-based line, when known.
+    pub line: Option<u64>,
+    /// 1-based column, when known.
+    pub column: Option<u64>,
+    /// Field path, e.g. `agents[1].limits.v_min` (empty for the whole document).
+    pub path: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+            if let Some(c) = self.column {
+                write!(f, ":{c}")?;
+            }
+        }
+        if !self.path.is_empty() {
+            write!(f, ": {}", self.path)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+fn default_dt() -> f64 {
+    0.1
+}
+fn default_max_steps() -> u64 {
+    400
+}
+
+/// A scene file as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Step length (s). Default 0.1.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Episode length limit (steps). Default 400.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+    /// Seed of all randomness in the episode. Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub on_collision: OnCollision,
+    #[serde(default)]
+    pub on_goal: OnGoal,
+    #[serde(default)]
+    pub on_planner_error: OnPlannerError,
+    /// Default senses of every agent (an agent's own `perception` replaces it).
+    #[serde(default)]
+    pub perception: Perception,
+    pub boundary: Aabb,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleEntry>,
+    /// Named start/goal regions for random configurations.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub zones: BTreeMap<String, Aabb>,
+    pub agents: Vec<AgentEntry>,
+}
+
+/// An obstacle as written: a shape with an optional name.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleEntry {
+    Circle {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        center: [f64; 2],
+        radius: f64,
+    },
+    Rectangle {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        center: [f64; 2],
+        size: [f64; 2],
+        #[serde(default)]
+        angle: f64,
+    },
+    Polygon {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        vertices: Vec<[f64; 2]>,
+    },
+}
+
+impl ObstacleEntry {
+    pub fn split(&self) -> (Option<String>, Shape) {
+        match self.clone() {
+            ObstacleEntry::Circle {
+                name,
+                center,
+                radius,
+            } => (name, Shape::Circle { center, radius }),
+            ObstacleEntry::Rectangle {
+                name,
+                center,
+                size,
+                angle,
+            } => (
+                name,
+                Shape::Rectangle {
+                    center,
+                    size,
+                    angle,
+                },
+            ),
+            ObstacleEntry::Polygon { name, vertices } => (name, Shape::Polygon { vertices }),
+        }
+    }
+}
+
+/// Limits as written: any subset; the rest comes from the profile or the defaults.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsPatch {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_max: Option<f64>,
+}
+
+impl LimitsPatch {
+    fn apply(&self, l: &mut Limits) {
+        if let Some(v) = self.v_min {
+            l.v_min = v;
+        }
+        if let Some(v) = self.v_max {
+            l.v_max = v;
+        }
+        if let Some(v) = self.a_max {
+            l.a_max = v;
+        }
+        if let Some(v) = self.w_max {
+            l.w_max = v;
+        }
+    }
+}
+
+/// Start state as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartEntry {
+    /// `[x, y]` (m).
+    pub position: [f64; 2],
+    /// Heading (rad). Default: facing the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// Initial signed speed along the heading (m/s). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    /// Initial velocity `[vx, vy]` (m/s), instead of heading and speed (holonomic agents).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 2]>,
+}
+
+/// Goal as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalEntry {
+    /// `[x, y]` (m).
+    pub position: [f64; 2],
+    /// Goal heading (rad); omit to accept any heading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// Distance tolerance (m). Default: the profile's `goal_tolerance`, else 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// Heading tolerance (rad). Default 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_tolerance: Option<f64>,
+}
+
+/// An agent as written in a scene.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentEntry {
+    /// Display name. Default `agent<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// An agent profile: a name from `agents/` or a path to a YAML file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    /// An inline planner; replaces the profile's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<Arc<dyn PlannerConfig>>,
+    /// Body radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<Dynamics>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsPatch>,
+    /// Replaces the scene's default perception.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<Perception>,
+    pub start: StartEntry,
+    pub goal: GoalEntry,
+}
+
+fn default_radius() -> f64 {
+    0.35
+}
+fn default_goal_tolerance() -> f64 {
+    0.2
+}
+
+/// An agent profile (a file in `agents/`): a planner plus body and limits.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Body radius (m). Default 0.35.
+    #[serde(default = "default_radius")]
+    pub radius: f64,
+    #[serde(default)]
+    pub dynamics: Dynamics,
+    #[serde(default)]
+    pub limits: LimitsPatch,
+    /// Goal distance tolerance (m). Default 0.2.
+    #[serde(default = "default_goal_tolerance")]
+    pub goal_tolerance: f64,
+    /// Replaces the scene's default perception.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<Perception>,
+    pub planner: Arc<dyn PlannerConfig>,
+}
+
+/// One agent of a loaded scene, fully resolved.
+#[derive(Debug, Clone)]
+pub struct SceneAgent {
+    pub spec: AgentSpec,
+    pub start: State,
+    pub planner: Arc<dyn PlannerConfig>,
+    /// The profile it came from, if any.
+    pub profile: Option<String>,
+}
+
+impl SceneAgent {
+    /// The planner's type name, e.g. `blind`.
+    pub fn planner_type(&self) -> &'static str {
+        self.planner.typetag_name()
+    }
+}
+
+/// A validated, resolved scene, ready to simulate.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub name: String,
+    pub description: Option<String>,
+    /// Where it was read from (a path, or `builtin:NAME`).
+    pub source: String,
+    pub settings: SimSettings,
+    pub seed: u64,
+    pub map: Arc<Map>,
+    pub zones: BTreeMap<String, Aabb>,
+    pub agents: Vec<SceneAgent>,
+    /// The file as written (for writing concrete variants of it).
+    pub file: SceneFile,
+}
+
+impl Scene {
+    /// Reads a scene file; a name of a built-in scene (see [`builtin::SCENARIOS`]) works
+    /// too when no such file exists.
+    pub fn load(path_or_name: &str) -> Result<Scene, SceneError> {
+        let path = Path::new(path_or_name);
+        if !path.exists() {
+            let stem = path_or_name.strip_suffix(".yaml").unwrap_or(path_or_name);
+            if let Some(text) = builtin::scenario(stem) {
+                return Self::from_yaml(text, &format!("builtin:{stem}"), None);
+            }
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path_or_name.to_string(),
+            line: None,
+            column: None,
+            path: String::new(),
+            message: format!(
+                "cannot read the scene file: {e}{}",
+                if path.exists() {
+                    String::new()
+                } else {
+                    format!(
+                        "; built-in scenes: {}",
+                        builtin::scenario_names().join(", ")
+                    )
+                }
+            ),
+        })?;
+        Self::from_yaml(&text, path_or_name, path.parent())
+    }
+
+    /// Parses scene YAML. `origin` names it in errors; profiles are looked up
+    /// relative to `dir` (the scene file's folder), then `IPGSIM_AGENTS_PATH`, then
+    /// the built-in profiles.
+    pub fn from_yaml(text: &str, origin: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
+        let parsed = yaml::parse::<SceneFile>(origin, text)?;
+        Resolver {
+            origin,
+            spans: &parsed.spans,
+            dir,
+            profiles: BTreeMap::new(),
+        }
+        .resolve(parsed.value)
+    }
+
+    /// Builds one planner per agent.
+    pub fn build_planners(&self) -> Result<Vec<Box<dyn Planner>>, SceneError> {
+        self.agents
+            .iter()
+            .map(|a| {
+                let ctx = BuildContext {
+                    id: a.spec.id,
+                    name: &a.spec.name,
+                    radius: a.spec.radius,
+                    dynamics: a.spec.dynamics,
+                    limits: a.spec.limits,
+                    dt: self.settings.dt,
+                    seed: agent_seed(self.seed, a.spec.id),
+                };
+                a.planner.build(&ctx).map_err(|e| SceneError {
+                    file: self.source.clone(),
+                    line: None,
+                    column: None,
+                    path: format!("agents[{}].planner.{}", a.spec.id, e.field),
+                    message: e.message,
+                })
+            })
+            .collect()
+    }
+
+    /// Starts an episode of this scene.
+    pub fn simulation(&self) -> Result<Simulation, SceneError> {
+        let planners = self.build_planners()?;
+        Simulation::new(
+            self.settings,
+            self.map.clone(),
+            self.agents.iter().map(|a| a.spec.clone()).collect(),
+            self.agents.iter().map(|a| a.start).collect(),
+            planners,
+        )
+        .map_err(|e| SceneError {
+            file: self.source.clone(),
+            line: None,
+            column: None,
+            path: String::new(),
+            message: e.to_string(),
+        })
+    }
+}
+
+/// The seed of agent `id`'s randomness: a SplitMix64 mix of the scene seed and the id.
+pub fn agent_seed(seed: u64, id: AgentId) -> u64 {
+    let mut z = seed
+        ^ (id.0 as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+struct Resolver<'a> {
+    origin: &'a str,
+    spans: &'a SpanTree,
+    dir: Option<&'a Path>,
+    profiles: BTreeMap<String, (Profile, String)>,
+}
+
+impl Resolver<'_> {
+    fn err(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
+        let path = path.into();
+        let (line, column) = self
+            .spans
+            .locate(&path)
+            .map(|(l, c)| (Some(l), Some(c)))
+            .unwrap_or((None, None));
+        SceneError {
+            file: self.origin.to_string(),
+            line,
+            column,
+            path,
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, path: &str, v: f64) -> Result<(), SceneError> {
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(path, format!("must be > 0 (got {v})")))
+        }
+    }
+
+    fn resolve(mut self, file: SceneFile) -> Result<Scene, SceneError> {
+        self.positive("dt", file.dt)?;
+        if file.max_steps == 0 {
+            return Err(self.err("max_steps", "must be at least 1"));
+        }
+        let b = file.boundary;
+        if !(b.min[0] < b.max[0] && b.min[1] < b.max[1]) {
+            return Err(self.err(
+                "boundary",
+                format!(
+                    "min {:?} must be below max {:?} in both x and y",
+                    b.min, b.max
+                ),
+            ));
+        }
+        self.check_perception("perception", &file.perception)?;
+        let mut obstacles = Vec::new();
+        for (k, entry) in file.obstacles.iter().enumerate() {
+            let (name, shape) = entry.split();
+            let o = Obstacle::new(name, shape).map_err(|e| {
+                let field = match e {
+                    crate::geometry::ShapeError::NonPositive { field, .. } => field,
+                    _ => "vertices",
+                };
+                self.err(format!("obstacles[{k}].{field}"), e.to_string())
+            })?;
+            obstacles.push(o);
+        }
+        for (name, z) in &file.zones {
+            let p = format!("zones.{name}");
+            if !(z.min[0] < z.max[0] && z.min[1] < z.max[1]) {
+                return Err(self.err(&p, "min must be below max in both x and y"));
+            }
+            if !(b.contains(Vec2::new(z.min[0], z.min[1]))
+                && b.contains(Vec2::new(z.max[0], z.max[1])))
+            {
+                return Err(self.err(&p, "zone must lie inside the boundary"));
+            }
+        }
+        let map = Arc::new(Map::new(b, obstacles));
+        if file.agents.is_empty() {
+            return Err(self.err("agents", "a scene needs at least one agent"));
+        }
+        let mut agents: Vec<SceneAgent> = Vec::new();
+        for (i, entry) in file.agents.iter().enumerate() {
+            let a = self.agent(i, entry, &file, &map)?;
+            if let Some(prev) = agents.iter().find(|p| p.spec.name == a.spec.name) {
+                return Err(self.err(
+                    format!("agents[{i}].name"),
+                    format!(
+                        "name `{}` is already used by agent {}",
+                        a.spec.name, prev.spec.id
+                    ),
+                ));
+            }
+            for prev in &agents {
+                let d = (prev.start.position() - a.start.position()).norm();
+                if d < prev.spec.radius + a.spec.radius {
+                    return Err(self.err(
+                        format!("agents[{i}].start.position"),
+                        format!(
+                            "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m)",
+                            prev.spec.id,
+                            prev.spec.name,
+                            prev.spec.radius + a.spec.radius
+                        ),
+                    ));
+                }
+            }
+            agents.push(a);
+        }
+        let scene = Scene {
+            name: file.name.clone(),
+            description: file.description.clone(),
+            source: self.origin.to_string(),
+            settings: SimSettings {
+                dt: file.dt,
+                max_steps: file.max_steps,
+                on_collision: file.on_collision,
+                on_goal: file.on_goal,
+                on_planner_error: file.on_planner_error,
+            },
+            seed: file.seed,
+            map,
+            zones: file.zones.clone(),
+            agents,
+            file,
+        };
+        // Building the planners checks their parameters.
+        scene.build_planners().map_err(|e| {
+            let i: usize = e
+                .path
+                .strip_prefix("agents[")
+                .and_then(|r| r.split(']').next())
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
+            let field = e.path.split(".planner.").nth(1).unwrap_or("").to_string();
+            match scene.agents.get(i).and_then(|a| {
+                scene.file.agents[i]
+                    .planner
+                    .is_none()
+                    .then_some(a.profile.as_ref())
+                    .flatten()
+            }) {
+                // The planner came from a profile: point at the profile.
+                Some(profile) => {
+                    let (_, src) = &self.profiles[profile];
+                    SceneError {
+                        file: src.clone(),
+                        line: None,
+                        column: None,
+                        path: format!("planner.{field}"),
+                        message: format!("{} (used by agents[{i}])", e.message),
+                    }
+                }
+                None => self.err(e.path.clone(), e.message),
+            }
+        })?;
+        Ok(scene)
+    }
+
+    fn check_perception(&self, path: &str, p: &Perception) -> Result<(), SceneError> {
+        self.positive(&format!("{path}.range"), p.range)?;
+        if !(p.behind_radius >= 0.0) {
+            return Err(self.err(
+                format!("{path}.behind_radius"),
+                format!("must be >= 0 (got {})", p.behind_radius),
+            ));
+        }
+        Ok(())
+    }
+
+    fn agent(
+        &mut self,
+        i: usize,
+        e: &AgentEntry,
+        file: &SceneFile,
+        map: &Map,
+    ) -> Result<SceneAgent, SceneError> {
+        let at = |f: &str| format!("agents[{i}].{f}");
+        let profile = match &e.profile {
+            Some(name) => Some(self.profile(&at("profile"), name)?),
+            None => None,
+        };
+        let planner = match (&e.planner, &profile) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => p.planner.clone(),
+            (None, None) => {
+                return Err(self.err(
+                    format!("agents[{i}]"),
+                    format!(
+                        "needs a `profile` or a `planner`; known planner types: {}",
+                        crate::planner::registered_planner_types().join(", ")
+                    ),
+                ));
+            }
+        };
+        let radius = e
+            .radius
+            .or(profile.as_ref().map(|p| p.radius))
+            .unwrap_or_else(default_radius);
+        self.positive(&at("radius"), radius)?;
+        let dynamics = e
+            .dynamics
+            .or(profile.as_ref().map(|p| p.dynamics))
+            .unwrap_or_default();
+        let mut limits = Limits::default();
+        if let Some(p) = &profile {
+            p.limits.apply(&mut limits);
+        }
+        if let Some(l) = &e.limits {
+            l.apply(&mut limits);
+        }
+        if let Err((field, err)) = limits.validate() {
+            let path = if e.limits.is_some() {
+                at(&format!("limits.{field}"))
+            } else {
+                at("profile")
+            };
+            return Err(self.err(path, err.to_string()));
+        }
+        let perception = e
+            .perception
+            .or(profile.as_ref().and_then(|p| p.perception))
+            .unwrap_or(file.perception);
+        self.check_perception(&at("perception"), &perception)?;
+
+        let g = &e.goal;
+        let tolerance = g
+            .tolerance
+            .or(profile.as_ref().map(|p| p.goal_tolerance))
+            .unwrap_or_else(default_goal_tolerance);
+        self.positive(&at("goal.tolerance"), tolerance)?;
+        let heading_tolerance = g.heading_tolerance.unwrap_or(0.2);
+        self.positive(&at("goal.heading_tolerance"), heading_tolerance)?;
+        let goal = Goal {
+            position: g.position,
+            heading: g.heading,
+            tolerance,
+            heading_tolerance,
+        };
+
+        let s = &e.start;
+        let p0 = Vec2::new(s.position[0], s.position[1]);
+        let start = match s.velocity {
+            Some(vel) => {
+                if s.speed.is_some() {
+                    return Err(self.err(
+                        at("start.velocity"),
+                        "give either `velocity` or `speed`, not both",
+                    ));
+                }
+                let toward = goal.position() - p0;
+                let heading = s.heading.unwrap_or(toward.y.atan2(toward.x));
+                State::with_velocity(p0.x, p0.y, Vec2::new(vel[0], vel[1]), heading)
+            }
+            None => {
+                let toward = goal.position() - p0;
+                let heading = s.heading.unwrap_or(if toward.norm() > 0.0 {
+                    toward.y.atan2(toward.x)
+                } else {
+                    0.0
+                });
+                State::new(p0.x, p0.y, heading, s.speed.unwrap_or(0.0))
+            }
+        };
+        if start.v > limits.v_max + 1e-9
+            || (dynamics == Dynamics::Unicycle && start.v < limits.v_min - 1e-9)
+        {
+            return Err(self.err(
+                at("start"),
+                format!(
+                    "initial speed {} is outside [v_min, v_max] = [{}, {}]",
+                    start.v, limits.v_min, limits.v_max
+                ),
+            ));
+        }
+
+        // Bounds and obstacles: the body must fit at the start and at the goal.
+        for (what, q) in [("start.position", p0), ("goal.position", goal.position())] {
+            let clearance = map.boundary_clearance(q);
+            if clearance < radius {
+                let b = map.boundary;
+                return Err(self.err(
+                    at(what),
+                    format!(
+                        "[{}, {}] puts the body (radius {radius}) outside the boundary x [{}, {}], y [{}, {}]",
+                        q.x, q.y, b.min[0], b.max[0], b.min[1], b.max[1]
+                    ),
+                ));
+            }
+            for (k, o) in map.obstacles.iter().enumerate() {
+                let d = o.signed_distance(q);
+                if d < radius {
+                    let label = o
+                        .name
+                        .as_ref()
+                        .map(|n| format!("obstacles[{k}] `{n}`"))
+                        .unwrap_or(format!("obstacles[{k}]"));
+                    return Err(self.err(
+                        at(what),
+                        format!(
+                            "[{}, {}] overlaps {label} (distance {d:.3} m < radius {radius})",
+                            q.x, q.y
+                        ),
+                    ));
+                }
+            }
+        }
+
+        Ok(SceneAgent {
+            spec: AgentSpec {
+                id: AgentId(i),
+                name: e.name.clone().unwrap_or(format!("agent{i}")),
+                radius,
+                dynamics,
+                limits,
+                goal,
+                perception,
+            },
+            start,
+            planner,
+            profile: e.profile.clone(),
+        })
+    }
+
+    /// Finds, parses and checks a profile (cached per scene).
+    fn profile(&mut self, path: &str, name: &str) -> Result<Profile, SceneError> {
+        if let Some((p, _)) = self.profiles.get(name) {
+            return Ok(p.clone());
+        }
+        let (text, src) = self.find_profile(name).ok_or_else(|| {
+            self.err(
+                path,
+                format!(
+                    "no agent profile `{name}` (looked in {}); built-in profiles: {}",
+                    self.profile_dirs()
+                        .iter()
+                        .map(|d| d.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    builtin::profile_names().join(", ")
+                ),
+            )
+        })?;
+        let parsed = yaml::parse::<Profile>(&src, &text)?;
+        let p = parsed.value;
+        let perr = |field: &str, msg: String| {
+            let (line, column) = parsed
+                .spans
+                .locate(field)
+                .map(|(l, c)| (Some(l), Some(c)))
+                .unwrap_or((None, None));
+            SceneError {
+                file: src.clone(),
+                line,
+                column,
+                path: field.to_string(),
+                message: msg,
+            }
+        };
+        if !(p.radius > 0.0) {
+            return Err(perr("radius", format!("must be > 0 (got {})", p.radius)));
+        }
+        if !(p.goal_tolerance > 0.0) {
+            return Err(perr(
+                "goal_tolerance",
+                format!("must be > 0 (got {})", p.goal_tolerance),
+            ));
+        }
+        let mut l = Limits::default();
+        p.limits.apply(&mut l);
+        if let Err((field, e)) = l.validate() {
+            return Err(perr(&format!("limits.{field}"), e.to_string()));
+        }
+        self.profiles.insert(name.to_string(), (p.clone(), src));
+        Ok(p)
+    }
+
+    fn profile_dirs(&self) -> Vec<PathBuf> {
+        let mut dirs = Vec::new();
+        if let Some(d) = self.dir {
+            dirs.push(d.join("agents"));
+            dirs.push(d.join("..").join("agents"));
+        }
+        if let Some(var) = std::env::var_os("IPGSIM_AGENTS_PATH") {
+            dirs.extend(std::env::split_paths(&var));
+        }
+        dirs
+    }
+
+    fn find_profile(&self, name: &str) -> Option<(String, String)> {
+        let looks_like_path = name.ends_with(".yaml") || name.contains('/');
+        if looks_like_path {
+            let p = match self.dir {
+                Some(d) if Path::new(name).is_relative() => d.join(name),
+                _ => PathBuf::from(name),
+            };
+            return std::fs::read_to_string(&p)
+                .ok()
+                .map(|t| (t, p.display().to_string()));
+        }
+        for d in self.profile_dirs() {
+            let p = d.join(format!("{name}.yaml"));
+            if let Ok(t) = std::fs::read_to_string(&p) {
+                return Some((t, p.display().to_string()));
+            }
+        }
+        builtin::profile(name).map(|t| (t.to_string(), format!("builtin:agents/{name}")))
+    }
+}

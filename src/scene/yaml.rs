@@ -1,0 +1,95 @@
+//! The one place the YAML crate is used: parse a document into a typed value and
+//! its span tree, turning every failure into a [`SceneError`] with file, line,
+//! column and field path.
+
+use super::SceneError;
+use super::locate::{Node, SpanTree};
+use serde::de::DeserializeOwned;
+use serde_saphyr::Spanned;
+
+/// A parsed YAML document.
+pub struct Parsed<T> {
+    pub value: T,
+    pub spans: SpanTree,
+}
+
+/// Parses `text` (from `file`, for messages) into `T`.
+pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<Parsed<T>, SceneError> {
+    // Pass 1: syntax and non-finite numbers, anywhere in the document.
+    let tree: Spanned<Node> = deserialize(file, text)?;
+    // Pass 2: the typed structure (unknown fields, wrong types, unknown planners).
+    let value: T = deserialize(file, text)?;
+    Ok(Parsed {
+        value,
+        spans: SpanTree::new(tree),
+    })
+}
+
+fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneError> {
+    let mut path = String::new();
+    let result = serde_saphyr::with_deserializer_from_str(text, |de| {
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            path = e.path().to_string();
+            e.into_inner()
+        })
+    });
+    result.map_err(|e| {
+        let (line, column) = e
+            .location()
+            .map(|l| (Some(l.line()), Some(l.column())))
+            .unwrap_or((None, None));
+        let path = clean_path(&path);
+        SceneError {
+            file: file.to_string(),
+            line,
+            column,
+            message: describe(&path, &e.without_snippet().to_string()),
+            path,
+        }
+    })
+}
+
+fn clean_path(p: &str) -> String {
+    let p = p.strip_suffix(".value").unwrap_or(p);
+    if p == "." {
+        String::new()
+    } else {
+        p.to_string()
+    }
+}
+
+/// The parser's message without its own location prefix and repeated suffixes,
+/// with planner-type errors reworded to list the known types.
+fn describe(path: &str, raw: &str) -> String {
+    let first = raw.lines().next().unwrap_or(raw);
+    let mut msg = first;
+    if let Some(rest) = msg.strip_prefix("error: ") {
+        msg = rest;
+    }
+    // "line 5 column 13: message" -> "message"
+    if msg.starts_with("line ")
+        && let Some(k) = msg.find(": ")
+    {
+        msg = &msg[k + 2..];
+    }
+    // Nested errors repeat " at line X, column Y" once per level.
+    let msg = match msg.find(" at line ") {
+        Some(k) => &msg[..k],
+        None => msg,
+    };
+    if (path.ends_with("planner.type") || path.ends_with("planner"))
+        && msg.contains("unknown variant")
+    {
+        let given = msg.split('`').nth(1).unwrap_or("?");
+        let known = crate::planner::parse_expected_variants(msg);
+        return format!(
+            "unknown planner type `{given}`; known types: {}",
+            known.join(", ")
+        );
+    }
+    if msg.contains("missing field `type`") {
+        let known = crate::planner::registered_planner_types();
+        return format!("planner needs a `type`; known types: {}", known.join(", "));
+    }
+    msg.to_string()
+}

@@ -1,0 +1,644 @@
+//! The world (data) and its two-phase step (pipeline).
+//!
+//! Each [`Simulation::step`]: (1) every active agent observes one snapshot and its
+//! planner decides, in parallel; (2) all controls are applied at once; (3) goals,
+//! collisions and the end of the episode are checked. Nothing in phase 1 sees a
+//! result of phase 2, so the outcome does not depend on thread count or order.
+
+use std::collections::BTreeSet;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::{AgentId, AgentSpec};
+use crate::dynamics::{Control, State};
+use crate::geometry::Vec2;
+use crate::map::Map;
+use crate::planner::{EgoView, Observation, ObservedAgent, Plan, Planner, PlannerError};
+use crate::spatial::SpatialGrid;
+
+/// What happens when something collides.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OnCollision {
+    /// End the episode (default).
+    #[default]
+    Stop,
+    /// The agents involved stop where they are and stay as static occupants.
+    Freeze,
+    /// Record the event and go on.
+    Continue,
+}
+
+/// What happens to an agent that reached its goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OnGoal {
+    /// It stays at its goal as a static occupant others must avoid (default).
+    #[default]
+    Stay,
+    /// It leaves the scene.
+    Remove,
+}
+
+/// What happens when a planner fails (error, panic, unusable control).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OnPlannerError {
+    /// The agent brakes this step and the episode goes on (default).
+    #[default]
+    Brake,
+    /// The agent brakes and the episode ends after this step.
+    Stop,
+}
+
+/// Episode-level settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSettings {
+    /// Step length (s). Default 0.1.
+    pub dt: f64,
+    /// The episode ends after this many steps. Default 400.
+    pub max_steps: u64,
+    pub on_collision: OnCollision,
+    pub on_goal: OnGoal,
+    pub on_planner_error: OnPlannerError,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            dt: 0.1,
+            max_steps: 400,
+            on_collision: OnCollision::Stop,
+            on_goal: OnGoal::Stay,
+            on_planner_error: OnPlannerError::Brake,
+        }
+    }
+}
+
+/// Where an agent is in its episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AgentStatus {
+    /// Planning and moving.
+    Active,
+    /// At its goal; a static occupant.
+    Reached,
+    /// Stopped by a collision under `on_collision: freeze`; a static occupant.
+    Frozen,
+    /// Gone from the scene (reached its goal under `on_goal: remove`).
+    Removed,
+}
+
+impl AgentStatus {
+    /// Still occupies space.
+    pub fn is_present(self) -> bool {
+        self != AgentStatus::Removed
+    }
+}
+
+/// Kinds of recorded events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// Two agents overlap (recorded when contact begins).
+    AgentCollision,
+    /// An agent overlaps an obstacle.
+    ObstacleCollision,
+    /// An agent crosses the boundary.
+    BoundaryCollision,
+    /// An agent reached its goal.
+    GoalReached,
+    /// A planner failed; the agent braked.
+    PlannerError,
+}
+
+impl EventKind {
+    pub fn is_collision(self) -> bool {
+        matches!(
+            self,
+            EventKind::AgentCollision | EventKind::ObstacleCollision | EventKind::BoundaryCollision
+        )
+    }
+}
+
+/// Something that happened at a step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// The step after which it was detected (states of row `step` show it).
+    pub step: u64,
+    pub kind: EventKind,
+    pub agents: Vec<AgentId>,
+    /// The obstacle involved (index in the scene's list).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacle: Option<usize>,
+    /// Where (m): contact midpoint or the agent's position.
+    pub position: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+}
+
+/// Why an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// No agent is active any more.
+    AllDone,
+    /// A collision under `on_collision: stop`.
+    Collision,
+    /// A planner failed under `on_planner_error: stop`.
+    PlannerError,
+    /// `max_steps` were taken.
+    MaxSteps,
+}
+
+/// Running per-agent measurements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentMetrics {
+    /// Distance travelled (m).
+    pub path_length: f64,
+    /// Smallest surface-to-surface distance to another agent seen (m); +inf if none near.
+    pub min_agent_clearance: f64,
+    /// Smallest distance from the body to an obstacle or the boundary (m).
+    pub min_obstacle_clearance: f64,
+    /// Step at which the goal was reached.
+    pub reached_step: Option<u64>,
+    /// First step with a collision.
+    pub collided_step: Option<u64>,
+    pub planner_errors: u64,
+}
+
+impl AgentMetrics {
+    fn new() -> Self {
+        Self {
+            path_length: 0.0,
+            min_agent_clearance: f64::INFINITY,
+            min_obstacle_clearance: f64::INFINITY,
+            reached_step: None,
+            collided_step: None,
+            planner_errors: 0,
+        }
+    }
+    /// The smaller of the two clearances.
+    pub fn min_clearance(&self) -> f64 {
+        self.min_agent_clearance.min(self.min_obstacle_clearance)
+    }
+}
+
+/// An agent's final classification.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Reached its goal and never collided.
+    Reached,
+    /// Was in at least one collision.
+    Collided,
+    /// Did not reach its goal before the episode ended.
+    Timeout,
+}
+
+/// Surface-to-surface distance within which agent clearance is tracked (m).
+const CLEARANCE_SEARCH: f64 = 5.0;
+
+/// The data of a running episode: map, agents, their states and status.
+#[derive(Debug, Clone)]
+pub struct World {
+    pub map: Arc<Map>,
+    pub agents: Vec<AgentSpec>,
+    pub states: Vec<State>,
+    pub status: Vec<AgentStatus>,
+    /// Steps taken so far.
+    pub step: u64,
+}
+
+/// Errors from driving a simulation by hand.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("no agent with id {0}")]
+    NoSuchAgent(AgentId),
+    #[error("agent {0} is not externally controlled (planner type is not `external`)")]
+    NotExternal(AgentId),
+    #[error("{agents} agents but {planners} planners")]
+    Mismatch { agents: usize, planners: usize },
+}
+
+/// A world plus its planners and the stepping pipeline.
+pub struct Simulation {
+    settings: SimSettings,
+    world: World,
+    planners: Vec<Box<dyn Planner>>,
+    last_plans: Vec<Option<Plan>>,
+    metrics: Vec<AgentMetrics>,
+    events: Vec<Event>,
+    contacts: BTreeSet<(usize, Contact)>,
+    end: Option<EndReason>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Contact {
+    Agent(usize),
+    Obstacle(usize),
+    Boundary,
+}
+
+impl Simulation {
+    /// Starts an episode. `planners[i]` drives `agents[i]`; ids must equal indices.
+    pub fn new(
+        settings: SimSettings,
+        map: Arc<Map>,
+        agents: Vec<AgentSpec>,
+        states: Vec<State>,
+        planners: Vec<Box<dyn Planner>>,
+    ) -> Result<Self, SimError> {
+        if agents.len() != planners.len() || agents.len() != states.len() {
+            return Err(SimError::Mismatch {
+                agents: agents.len(),
+                planners: planners.len(),
+            });
+        }
+        let n = agents.len();
+        let mut sim = Self {
+            settings,
+            world: World {
+                map,
+                agents,
+                states,
+                status: vec![AgentStatus::Active; n],
+                step: 0,
+            },
+            planners,
+            last_plans: vec![None; n],
+            metrics: vec![AgentMetrics::new(); n],
+            events: Vec::new(),
+            contacts: BTreeSet::new(),
+            end: None,
+        };
+        sim.check_goals();
+        sim.check_collisions();
+        sim.check_end(false);
+        Ok(sim)
+    }
+
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+    pub fn metrics(&self) -> &[AgentMetrics] {
+        &self.metrics
+    }
+    /// The plan each agent made in the last step (None before the first or when it failed).
+    pub fn last_plan(&self, id: AgentId) -> Option<&Plan> {
+        self.last_plans.get(id.0).and_then(|p| p.as_ref())
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.world.step as f64 * self.settings.dt
+    }
+    /// Why the episode ended, once it has.
+    pub fn end_reason(&self) -> Option<EndReason> {
+        self.end
+    }
+    pub fn is_done(&self) -> bool {
+        self.end.is_some()
+    }
+
+    /// Each agent's outcome so far.
+    pub fn outcome(&self, id: AgentId) -> Outcome {
+        let m = &self.metrics[id.0];
+        if m.collided_step.is_some() {
+            Outcome::Collided
+        } else if m.reached_step.is_some() {
+            Outcome::Reached
+        } else {
+            Outcome::Timeout
+        }
+    }
+
+    /// Sets the control an `external` agent applies in the next step.
+    pub fn set_control(&mut self, id: AgentId, control: Control) -> Result<(), SimError> {
+        let p = self
+            .planners
+            .get_mut(id.0)
+            .ok_or(SimError::NoSuchAgent(id))?;
+        p.as_external()
+            .ok_or(SimError::NotExternal(id))?
+            .set(control);
+        Ok(())
+    }
+
+    /// What agent `id` currently sees of the others (as its planner would), nearest first.
+    pub fn observed_agents(&self, id: AgentId) -> Result<Vec<ObservedAgent>, SimError> {
+        if id.0 >= self.world.agents.len() {
+            return Err(SimError::NoSuchAgent(id));
+        }
+        let grid = self.grid();
+        Ok(observe(&self.world, &grid, id.0))
+    }
+
+    fn grid(&self) -> SpatialGrid {
+        let w = &self.world;
+        let cell = w
+            .agents
+            .iter()
+            .map(|a| a.perception.range)
+            .fold(0.0f64, f64::max)
+            .clamp(1.0, 50.0);
+        SpatialGrid::build(
+            (0..w.agents.len())
+                .filter(|&i| w.status[i].is_present())
+                .map(|i| (i, w.states[i].position())),
+            cell,
+        )
+    }
+
+    /// Advances one step. Returns false (and does nothing) once the episode has ended.
+    pub fn step(&mut self) -> bool {
+        if self.end.is_some() {
+            return false;
+        }
+        let dt = self.settings.dt;
+        let step = self.world.step;
+        let grid = self.grid();
+
+        // Phase 1: every active agent decides from the same snapshot.
+        let world = &self.world;
+        let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
+            .planners
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, planner)| {
+                if world.status[i] != AgentStatus::Active {
+                    return None;
+                }
+                let others = observe(world, &grid, i);
+                let spec = &world.agents[i];
+                let obs = Observation {
+                    step,
+                    time: step as f64 * dt,
+                    dt,
+                    ego: EgoView {
+                        id: spec.id,
+                        state: world.states[i],
+                        radius: spec.radius,
+                        goal: spec.goal,
+                        limits: spec.limits,
+                        dynamics: spec.dynamics,
+                    },
+                    others: &others,
+                    map: &world.map,
+                };
+                let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
+                    .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
+                Some(result)
+            })
+            .collect();
+
+        // Phase 2: all move.
+        let mut planner_failed = false;
+        for (i, decision) in decisions.into_iter().enumerate() {
+            let Some(decision) = decision else { continue };
+            let spec = &self.world.agents[i];
+            let state = self.world.states[i];
+            let moved = decision.and_then(|plan| {
+                let next = spec
+                    .dynamics
+                    .step(&state, &plan.control, &spec.limits, dt)
+                    .map_err(|e| PlannerError(format!("unusable control: {e}")))?;
+                if !next.is_finite() {
+                    return Err(PlannerError("control drove the state non-finite".into()));
+                }
+                Ok((plan, next))
+            });
+            let next = match moved {
+                Ok((plan, next)) => {
+                    self.last_plans[i] = Some(plan);
+                    next
+                }
+                Err(e) => {
+                    planner_failed = true;
+                    self.last_plans[i] = None;
+                    self.metrics[i].planner_errors += 1;
+                    tracing::warn!(agent = i, step, "planner failed, braking: {e}");
+                    self.events.push(Event {
+                        step: step + 1,
+                        kind: EventKind::PlannerError,
+                        agents: vec![spec.id],
+                        obstacle: None,
+                        position: [state.x, state.y],
+                        message: Some(e.0),
+                    });
+                    let brake = spec.dynamics.brake(&state, &spec.limits, dt);
+                    // Braking within limits from a finite state cannot fail.
+                    spec.dynamics
+                        .step(&state, &brake, &spec.limits, dt)
+                        .unwrap_or(state)
+                }
+            };
+            self.metrics[i].path_length += (next.position() - state.position()).norm();
+            self.world.states[i] = next;
+        }
+        self.world.step += 1;
+
+        self.check_goals();
+        self.check_collisions();
+        self.check_end(planner_failed);
+        true
+    }
+
+    /// Steps until the episode ends, calling `after_step` after each step.
+    pub fn run(&mut self, mut after_step: impl FnMut(&Simulation)) -> EndReason {
+        while self.step() {
+            after_step(self);
+        }
+        self.end.unwrap_or(EndReason::MaxSteps)
+    }
+
+    fn check_goals(&mut self) {
+        let step = self.world.step;
+        for i in 0..self.world.agents.len() {
+            if self.world.status[i] != AgentStatus::Active {
+                continue;
+            }
+            let spec = &self.world.agents[i];
+            let s = &mut self.world.states[i];
+            if spec.goal.is_reached(s) {
+                s.v = 0.0;
+                self.world.status[i] = match self.settings.on_goal {
+                    OnGoal::Stay => AgentStatus::Reached,
+                    OnGoal::Remove => AgentStatus::Removed,
+                };
+                self.metrics[i].reached_step = Some(step);
+                self.events.push(Event {
+                    step,
+                    kind: EventKind::GoalReached,
+                    agents: vec![spec.id],
+                    obstacle: None,
+                    position: [s.x, s.y],
+                    message: None,
+                });
+            }
+        }
+    }
+
+    fn check_collisions(&mut self) {
+        let w = &self.world;
+        let step = w.step;
+        let n = w.agents.len();
+        let max_r = w.agents.iter().map(|a| a.radius).fold(0.0f64, f64::max);
+        let grid = SpatialGrid::build(
+            (0..n)
+                .filter(|&i| w.status[i].is_present())
+                .map(|i| (i, w.states[i].position())),
+            (2.0 * max_r + CLEARANCE_SEARCH).max(1.0),
+        );
+        let mut contacts = BTreeSet::new();
+        let mut new_events = Vec::new();
+        for i in 0..n {
+            if !w.status[i].is_present() {
+                continue;
+            }
+            let (pi, ri) = (w.states[i].position(), w.agents[i].radius);
+            let track =
+                w.status[i] == AgentStatus::Active || self.metrics[i].reached_step == Some(step);
+            // Agents (each pair once, from its lower index).
+            grid.for_each_within(pi, ri + max_r + CLEARANCE_SEARCH, |j, d| {
+                if j == i {
+                    return;
+                }
+                let gap = d - ri - w.agents[j].radius;
+                if track {
+                    let m = &mut self.metrics[i];
+                    m.min_agent_clearance = m.min_agent_clearance.min(gap);
+                }
+                if j > i && gap < 0.0 {
+                    contacts.insert((i, Contact::Agent(j)));
+                    let pj = w.states[j].position();
+                    let mid = 0.5 * (pi + pj);
+                    new_events.push((i, Contact::Agent(j), mid));
+                }
+            });
+            // Obstacles and boundary.
+            let (d_obs, which) = w.map.obstacle_distance(pi);
+            let d_wall = w.map.boundary_clearance(pi);
+            if track {
+                let m = &mut self.metrics[i];
+                m.min_obstacle_clearance = m.min_obstacle_clearance.min(d_obs.min(d_wall) - ri);
+            }
+            // Several obstacles may be touched; record each.
+            if d_obs < ri {
+                for (k, o) in w.map.obstacles.iter().enumerate() {
+                    if Some(k) == which || o.signed_distance(pi) < ri {
+                        contacts.insert((i, Contact::Obstacle(k)));
+                        new_events.push((i, Contact::Obstacle(k), pi));
+                    }
+                }
+            }
+            if d_wall < ri {
+                contacts.insert((i, Contact::Boundary));
+                new_events.push((i, Contact::Boundary, pi));
+            }
+        }
+        new_events.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+        let mut collided = false;
+        for (i, c, pos) in new_events {
+            if self.contacts.contains(&(i, c)) {
+                continue; // contact continues; recorded when it began
+            }
+            collided = true;
+            let (kind, agents, obstacle) = match c {
+                Contact::Agent(j) => (
+                    EventKind::AgentCollision,
+                    vec![AgentId(i), AgentId(j)],
+                    None,
+                ),
+                Contact::Obstacle(k) => (EventKind::ObstacleCollision, vec![AgentId(i)], Some(k)),
+                Contact::Boundary => (EventKind::BoundaryCollision, vec![AgentId(i)], None),
+            };
+            for a in &agents {
+                let m = &mut self.metrics[a.0];
+                m.collided_step.get_or_insert(step);
+                if self.settings.on_collision == OnCollision::Freeze
+                    && self.world.status[a.0] == AgentStatus::Active
+                {
+                    self.world.status[a.0] = AgentStatus::Frozen;
+                    self.world.states[a.0].v = 0.0;
+                }
+            }
+            self.events.push(Event {
+                step,
+                kind,
+                agents,
+                obstacle,
+                position: [pos.x, pos.y],
+                message: None,
+            });
+        }
+        self.contacts = contacts;
+        if collided && self.settings.on_collision == OnCollision::Stop {
+            self.end = Some(EndReason::Collision);
+        }
+    }
+
+    fn check_end(&mut self, planner_failed: bool) {
+        if self.end.is_some() {
+            return;
+        }
+        if planner_failed && self.settings.on_planner_error == OnPlannerError::Stop {
+            self.end = Some(EndReason::PlannerError);
+        } else if !self.world.status.contains(&AgentStatus::Active) {
+            self.end = Some(EndReason::AllDone);
+        } else if self.world.step >= self.settings.max_steps {
+            self.end = Some(EndReason::MaxSteps);
+        }
+    }
+}
+
+/// The agents `i` sees, nearest first: within range, not behind an obstacle,
+/// and not behind it beyond `behind_radius`.
+fn observe(w: &World, grid: &SpatialGrid, i: usize) -> Vec<ObservedAgent> {
+    let me = &w.agents[i];
+    let s = w.states[i];
+    let p = s.position();
+    let heading = Vec2::new(s.theta.cos(), s.theta.sin());
+    let per = &me.perception;
+    let mut seen: Vec<(f64, usize)> = Vec::new();
+    grid.for_each_within(p, per.range, |j, d| {
+        if j == i {
+            return;
+        }
+        let q = w.states[j].position();
+        if per.rear_occlusion && d > per.behind_radius && (q - p).dot(&heading) < 0.0 {
+            return;
+        }
+        if per.line_of_sight && !w.map.line_of_sight(p, q) {
+            return;
+        }
+        seen.push((d, j));
+    });
+    seen.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    seen.into_iter()
+        .map(|(_, j)| ObservedAgent {
+            id: w.agents[j].id,
+            state: w.states[j],
+            radius: w.agents[j].radius,
+            goal_estimate: w.agents[j].goal,
+            is_static: w.status[j] != AgentStatus::Active,
+        })
+        .collect()
+}
+
+fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
+    let text = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".into());
+    format!("planner panicked: {text}")
+}
