@@ -174,17 +174,14 @@ pub fn registered_planner_types() -> Vec<String> {
 }
 
 pub(crate) fn parse_expected_variants(msg: &str) -> Vec<String> {
-    let Some(rest) = msg.split("expected ").nth(1) else {
+    // serde writes "expected `a`", "expected `a` or `b`", "expected one of `a`, `b`, `c`".
+    let Some((_, rest)) = msg.split_once("expected ") else {
         return Vec::new();
     };
-    let rest = rest.strip_prefix("one of ").unwrap_or(rest);
-    rest.split(", ")
-        .filter_map(|s| {
-            let s = s.trim();
-            let start = s.find('`')?;
-            let end = s[start + 1..].find('`')?;
-            Some(s[start + 1..start + 1 + end].to_string())
-        })
+    rest.split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
         .collect()
 }
 
@@ -208,6 +205,10 @@ mod tests {
         assert_eq!(
             parse_expected_variants("unknown variant `x`, expected `a`"),
             vec!["a"]
+        );
+        assert_eq!(
+            parse_expected_variants("unknown variant `x`, expected `a` or `b`"),
+            vec!["a", "b"]
         );
     }
 }

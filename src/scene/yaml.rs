@@ -49,13 +49,17 @@ fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneEr
     })
 }
 
+/// Drops the `value` steps that the span wrapper adds to paths.
 fn clean_path(p: &str) -> String {
-    let p = p.strip_suffix(".value").unwrap_or(p);
-    if p == "." {
-        String::new()
-    } else {
-        p.to_string()
+    let mut out = Vec::new();
+    for seg in p.split('.') {
+        match seg {
+            "" | "value" | "?" => {}
+            s if s.starts_with("value[") => out.push(&s["value".len()..]),
+            s => out.push(s),
+        }
     }
+    out.join(".").replace(".[", "[")
 }
 
 /// The parser's message without its own location prefix and repeated suffixes,
@@ -81,11 +85,19 @@ fn describe(path: &str, raw: &str) -> String {
         && msg.contains("unknown variant")
     {
         let given = msg.split('`').nth(1).unwrap_or("?");
-        let known = crate::planner::parse_expected_variants(msg);
+        let known = crate::planner::registered_planner_types();
         return format!(
             "unknown planner type `{given}`; known types: {}",
             known.join(", ")
         );
+    }
+    if let Some(rest) = msg.strip_prefix("duplicate mapping key: ") {
+        let key = rest.split(',').next().unwrap_or(rest);
+        return format!("duplicate key `{key}`");
+    }
+    if msg.starts_with("non-finite float") {
+        let spelled = msg.split('`').nth(1).unwrap_or("?");
+        return format!("non-finite number `{spelled}` is not allowed; use a finite value");
     }
     if msg.contains("missing field `type`") {
         let known = crate::planner::registered_planner_types();

@@ -1,0 +1,269 @@
+//! Each kind of bad scene is rejected with the file, line, column, field path and
+//! what is allowed; never a panic.
+
+mod common;
+use ipgsim::SceneError;
+
+const BASE: &str = "name: t
+boundary: {min: [-5, -2], max: [5, 2]}
+obstacles:
+  - {shape: circle, center: [0, 1.5], radius: 0.4}
+agents:
+  - name: a
+    profile: blind
+    start: {position: [-4, 0]}
+    goal: {position: [4, 0]}
+";
+
+fn err(yaml: &str) -> SceneError {
+    match common::scene(yaml) {
+        Ok(_) => panic!("accepted:\n{yaml}"),
+        Err(e) => e,
+    }
+}
+
+fn check(e: &SceneError, path: &str, line: u64, words: &[&str]) {
+    assert_eq!(e.file, "test.yaml", "{e}");
+    assert_eq!(e.path, path, "{e}");
+    assert_eq!(e.line, Some(line), "{e}");
+    assert!(e.column.is_some(), "{e}");
+    for w in words {
+        assert!(e.message.contains(w), "`{w}` not in: {e}");
+    }
+    let shown = e.to_string();
+    assert!(shown.starts_with(&format!("test.yaml:{line}:")), "{shown}");
+}
+
+#[test]
+fn the_base_scene_is_valid() {
+    common::scene(BASE).unwrap();
+}
+
+#[test]
+fn unknown_field() {
+    let e = err(&BASE.replace("  - name: a\n", "  - name: a\n    colour: red\n"));
+    check(
+        &e,
+        "agents[0].colour",
+        7,
+        &["unknown field `colour`", "expected one of", "radius"],
+    );
+    let e = err(&format!("{BASE}gravity: 9.81\n"));
+    check(&e, "gravity", 10, &["unknown field `gravity`"]);
+}
+
+#[test]
+fn unknown_field_inside_a_planner() {
+    let e = err(&BASE.replace("profile: blind", "planner: {type: blind, heading_gian: 1}"));
+    check(
+        &e,
+        "agents[0].planner.heading_gian",
+        7,
+        &["unknown field", "heading_gain"],
+    );
+}
+
+#[test]
+fn unknown_planner_type_lists_the_known_ones() {
+    let e = err(&BASE.replace("profile: blind", "planner: {type: bind}"));
+    check(
+        &e,
+        "agents[0].planner.type",
+        7,
+        &["unknown planner type `bind`", "blind", "external"],
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    for (spelling, line, path, replace_in) in [
+        (".nan", 4, "obstacles[0].radius", "radius: 0.4"),
+        (".inf", 8, "agents[0].start.position[0]", "[-4, 0]"),
+        ("-.inf", 8, "agents[0].start.position[0]", "[-4, 0]"),
+    ] {
+        let bad = match replace_in {
+            "radius: 0.4" => format!("radius: {spelling}"),
+            _ => format!("[{spelling}, 0]"),
+        };
+        let e = err(&BASE.replace(replace_in, &bad));
+        check(&e, path, line, &["non-finite", spelling]);
+    }
+}
+
+#[test]
+fn non_positive_radius_and_dt() {
+    let e = err(&BASE.replace("profile: blind", "profile: blind\n    radius: -0.3"));
+    check(&e, "agents[0].radius", 8, &["must be > 0", "-0.3"]);
+    let e = err(&format!("{BASE}dt: 0\n"));
+    check(&e, "dt", 10, &["must be > 0"]);
+    let e = err(&BASE.replace("radius: 0.4", "radius: 0"));
+    check(&e, "obstacles[0].radius", 4, &["must be > 0"]);
+}
+
+#[test]
+fn min_above_max_limits() {
+    let e = err(&BASE.replace("profile: blind", "profile: blind\n    limits: {v_min: 2.0}"));
+    check(
+        &e,
+        "agents[0].limits.v_min",
+        8,
+        &["v_min (2) must not exceed v_max (1.2)"],
+    );
+    let e = err(&BASE.replace("profile: blind", "profile: blind\n    limits: {a_max: -1}"));
+    check(&e, "agents[0].limits.a_max", 8, &["must be > 0"]);
+}
+
+#[test]
+fn inverted_boundary() {
+    let e = err(&BASE.replace(
+        "{min: [-5, -2], max: [5, 2]}",
+        "{min: [5, -2], max: [-5, 2]}",
+    ));
+    check(&e, "boundary", 2, &["min", "below max"]);
+}
+
+#[test]
+fn starts_overlapping_each_other() {
+    let e = err(&format!(
+        "{BASE}  - name: b\n    profile: blind\n    start: {{position: [-3.6, 0.1]}}\n    goal: {{position: [4, 1]}}\n"
+    ));
+    check(
+        &e,
+        "agents[1].start.position",
+        12,
+        &["overlaps agent 0 `a`"],
+    );
+}
+
+#[test]
+fn start_overlapping_an_obstacle() {
+    let e = err(&BASE.replace("[-4, 0]", "[0, 1.2]"));
+    check(
+        &e,
+        "agents[0].start.position",
+        8,
+        &["overlaps obstacles[0]"],
+    );
+}
+
+#[test]
+fn start_or_goal_outside_the_boundary() {
+    let e = err(&BASE.replace("goal: {position: [4, 0]}", "goal: {position: [6, 0]}"));
+    check(&e, "agents[0].goal.position", 9, &["outside the boundary"]);
+    let e = err(&BASE.replace("[-4, 0]", "[-4.8, 0]"));
+    check(
+        &e,
+        "agents[0].start.position",
+        8,
+        &["outside the boundary", "radius 0.35"],
+    );
+}
+
+#[test]
+fn bad_planner_parameter_names_the_field() {
+    let e = err(&BASE.replace("profile: blind", "planner: {type: blind, heading_gain: -1}"));
+    check(&e, "agents[0].planner.heading_gain", 7, &["must be > 0"]);
+}
+
+#[test]
+fn missing_profile_lists_where_it_looked() {
+    let e = err(&BASE.replace("profile: blind", "profile: nosuch"));
+    check(
+        &e,
+        "agents[0].profile",
+        7,
+        &["no agent profile `nosuch`", "blind"],
+    );
+}
+
+#[test]
+fn agent_without_planner() {
+    let e = err(&BASE.replace("    profile: blind\n", ""));
+    check(
+        &e,
+        "agents[0]",
+        6,
+        &["needs a `profile` or a `planner`", "blind"],
+    );
+}
+
+#[test]
+fn wrong_types_and_missing_fields() {
+    let e = err(&BASE.replace("[-4, 0]", "[-4, zero]"));
+    assert_eq!(e.path, "agents[0].start.position[1]", "{e}");
+    assert_eq!(e.line, Some(8));
+    let e = err(&BASE.replace("    goal: {position: [4, 0]}\n", ""));
+    assert!(e.message.contains("missing field `goal`"), "{e}");
+    assert_eq!(e.path, "agents[0]", "{e}");
+}
+
+#[test]
+fn broken_yaml_syntax() {
+    let e = err("name: [unclosed\n");
+    assert_eq!(e.line, Some(1), "{e}");
+    let e = err("");
+    assert!(!e.message.is_empty(), "{e}");
+}
+
+#[test]
+fn duplicate_keys_and_names() {
+    let e = err(&BASE.replace(
+        "    goal: {position: [4, 0]}\n",
+        "    goal: {position: [4, 0]}\n    goal: {position: [3, 0]}\n",
+    ));
+    check(&e, "agents[0]", 10, &["duplicate"]);
+    let e = err(&format!(
+        "{BASE}  - name: a\n    profile: blind\n    start: {{position: [-2, 0]}}\n    goal: {{position: [4, 1]}}\n"
+    ));
+    check(&e, "agents[1].name", 10, &["already used"]);
+}
+
+#[test]
+fn bad_profile_files_name_the_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("agents")).unwrap();
+    std::fs::write(
+        dir.path().join("agents/slow.yaml"),
+        "radius: 0.3\nlimits: {v_max: -1}\nplanner: {type: blind}\n",
+    )
+    .unwrap();
+    let scene = BASE.replace("profile: blind", "profile: slow");
+    let e = ipgsim::Scene::from_yaml(&scene, "s.yaml", Some(dir.path())).unwrap_err();
+    assert!(e.file.ends_with("slow.yaml"), "{e}");
+    assert_eq!(e.path, "limits.v_max");
+    assert_eq!(e.line, Some(2));
+    // A profile's planner parameter error names the profile too.
+    std::fs::write(
+        dir.path().join("agents/slow.yaml"),
+        "planner: {type: blind, speed: 0}\n",
+    )
+    .unwrap();
+    let e = ipgsim::Scene::from_yaml(&scene, "s.yaml", Some(dir.path())).unwrap_err();
+    assert!(e.file.ends_with("slow.yaml"), "{e}");
+    assert_eq!(e.path, "planner.speed");
+    assert!(e.message.contains("used by agents[0]"), "{e}");
+}
+
+#[test]
+fn garbage_never_panics() {
+    // Mangled variants of a valid scene: every one must give Ok or an error, not a panic.
+    let lines: Vec<&str> = BASE.lines().collect();
+    for i in 0..lines.len() {
+        for cut in [0, 3, 7] {
+            let mut l = lines.clone();
+            let trimmed = &lines[i][..lines[i].len().min(cut)];
+            l[i] = trimmed;
+            let _ = common::scene(&l.join("\n"));
+        }
+    }
+    for junk in [
+        "- - -",
+        "{",
+        "agents: 5",
+        "name: x\nagents: [{}]",
+        "\u{0}",
+        "a: !!binary zz",
+    ] {
+        let _ = common::scene(junk);
+    }
+}
