@@ -24,7 +24,10 @@ fn crowd(n: usize) -> Scene {
 }
 
 fn median_step_ms(scene: &Scene, threads: usize, steps: usize) -> f64 {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut sim = scene.simulation().unwrap();
         let mut times = Vec::with_capacity(steps);

@@ -24,6 +24,7 @@ pub mod app;
 pub mod builtin;
 pub mod dynamics;
 pub mod geometry;
+pub mod ilqr;
 pub mod map;
 pub mod output;
 pub mod planner;

@@ -1,0 +1,692 @@
+//! Iterative LQR for discrete-time optimal control, generic over dynamics and cost.
+//!
+//! Minimises `J = sum_{t<T} l(t, x_t, u_t) + l_T(x_T)` subject to `x_{t+1} = f(x_t, u_t)`,
+//! `x_0` given. Each iteration linearises the dynamics, takes the cost's gradient and
+//! (positive semidefinite) Hessian blocks, solves the LQR backward pass with
+//! Levenberg-Marquardt regularisation on `Q_uu`, and rolls out with a backtracking line
+//! search (alpha = 1, 1/2, ...) that accepts any decrease.
+//!
+//! Knows nothing of games or agents. Allocates only in [`Workspace::new`]; the
+//! Jacobians' zero pattern is exploited (the stacked unicycles of a game are sparse).
+
+use nalgebra::{DMatrix, DVector};
+
+/// System dynamics `x_{t+1} = f(x_t, u_t)` with analytic Jacobians.
+pub trait Dynamics {
+    fn state_dim(&self) -> usize;
+    fn control_dim(&self) -> usize;
+    /// Writes `f(x, u)` into `next`.
+    fn step(&self, x: &[f64], u: &[f64], next: &mut [f64]);
+    /// Writes `df/dx` (`nx x nx`) and `df/du` (`nx x nu`) into zeroed matrices.
+    fn jacobians(&self, x: &[f64], u: &[f64], fx: &mut DMatrix<f64>, fu: &mut DMatrix<f64>);
+}
+
+/// Derivatives of a stage cost at one `(x, u)`; buffers arrive zeroed.
+pub struct StageDerivatives {
+    pub lx: DVector<f64>,
+    pub lu: DVector<f64>,
+    /// Must be positive semidefinite (project indefinite blocks).
+    pub lxx: DMatrix<f64>,
+    pub luu: DMatrix<f64>,
+    /// `d2l/du dx` (`nu x nx`).
+    pub lux: DMatrix<f64>,
+}
+
+/// An objective with analytic first and second derivatives.
+pub trait Cost {
+    /// Stage cost at step `t` (0-based, `t < T`).
+    fn stage(&self, t: usize, x: &[f64], u: &[f64]) -> f64;
+    /// Adds the stage cost's derivatives into `d` (zeroed).
+    fn stage_derivatives(&self, t: usize, x: &[f64], u: &[f64], d: &mut StageDerivatives);
+    /// Terminal cost at `x_T`.
+    fn terminal(&self, x: &[f64]) -> f64;
+    /// Adds the terminal gradient and PSD Hessian into `vx`, `vxx` (zeroed).
+    fn terminal_derivatives(&self, x: &[f64], vx: &mut DVector<f64>, vxx: &mut DMatrix<f64>);
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Iteration limit. Default 100.
+    pub max_iterations: usize,
+    /// Stop when the 2-norm of dJ/dU falls below this. Default 1e-4.
+    pub gradient_tolerance: f64,
+    /// Stop when an accepted step lowers the cost by less than this fraction. Default 1e-10.
+    pub relative_tolerance: f64,
+    /// Line-search halvings tried (alpha down to 2^-n). Default 14.
+    pub line_search_halvings: u32,
+    /// Initial regularisation added to Q_uu. Default 1e-6.
+    pub initial_regularization: f64,
+    /// Give up when the regularisation exceeds this. Default 1e8.
+    pub max_regularization: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            gradient_tolerance: 1e-4,
+            relative_tolerance: 1e-10,
+            line_search_halvings: 14,
+            initial_regularization: 1e-6,
+            max_regularization: 1e8,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every field; names the first bad one.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        if self.max_iterations == 0 {
+            return Err(("max_iterations", "must be at least 1".into()));
+        }
+        for (name, v) in [
+            ("gradient_tolerance", self.gradient_tolerance),
+            ("relative_tolerance", self.relative_tolerance),
+            ("initial_regularization", self.initial_regularization),
+        ] {
+            if !(v >= 0.0) || !v.is_finite() {
+                return Err((name, format!("must be finite and >= 0 (got {v})")));
+            }
+        }
+        if !(self.max_regularization > self.initial_regularization) {
+            return Err((
+                "max_regularization",
+                "must exceed initial_regularization".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// How a solve ended. All but [`Status::NonFinite`] leave a usable trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Gradient norm below tolerance.
+    Converged,
+    /// Cost change below the relative tolerance.
+    Stalled,
+    /// No step size lowered the cost even with the largest regularisation.
+    LineSearchFailed,
+    /// Iteration limit reached.
+    MaxIterations,
+    /// The initial rollout or a derivative was not finite.
+    NonFinite,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::Stalled => "stalled",
+            Status::LineSearchFailed => "line_search_failed",
+            Status::MaxIterations => "max_iterations",
+            Status::NonFinite => "non_finite",
+        }
+    }
+}
+
+/// The outcome of one solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Report {
+    pub status: Status,
+    pub cost: f64,
+    pub iterations: usize,
+    pub gradient_norm: f64,
+}
+
+/// Buffers for problems of one size, allocated once and reused across solves.
+pub struct Workspace {
+    nx: usize,
+    nu: usize,
+    horizon: usize,
+    /// States `x_0..x_T`, flattened.
+    pub xs: Vec<f64>,
+    /// Controls `u_0..u_{T-1}`, flattened.
+    pub us: Vec<f64>,
+    new_xs: Vec<f64>,
+    new_us: Vec<f64>,
+    gains_k: Vec<f64>,
+    gains_kk: Vec<DMatrix<f64>>,
+    fx: DMatrix<f64>,
+    fu: DMatrix<f64>,
+    nz_fx: Vec<(usize, usize, f64)>,
+    nz_fu: Vec<(usize, usize, f64)>,
+    d: StageDerivatives,
+    vx: DVector<f64>,
+    vxx: DMatrix<f64>,
+    lam: DVector<f64>,
+    lam_next: DVector<f64>,
+    qx: DVector<f64>,
+    qu: DVector<f64>,
+    vf: DMatrix<f64>,
+    vg: DMatrix<f64>,
+    qxx: DMatrix<f64>,
+    quu: DMatrix<f64>,
+    qux: DMatrix<f64>,
+    chol: DMatrix<f64>,
+    m: DMatrix<f64>,
+    dx: Vec<f64>,
+}
+
+impl Workspace {
+    pub fn new(nx: usize, nu: usize, horizon: usize) -> Self {
+        let z = |r, c| DMatrix::zeros(r, c);
+        Self {
+            nx,
+            nu,
+            horizon,
+            xs: vec![0.0; (horizon + 1) * nx],
+            us: vec![0.0; horizon * nu],
+            new_xs: vec![0.0; (horizon + 1) * nx],
+            new_us: vec![0.0; horizon * nu],
+            gains_k: vec![0.0; horizon * nu],
+            gains_kk: (0..horizon).map(|_| z(nu, nx)).collect(),
+            fx: z(nx, nx),
+            fu: z(nx, nu),
+            nz_fx: Vec::with_capacity(nx * nx),
+            nz_fu: Vec::with_capacity(nx * nu),
+            d: StageDerivatives {
+                lx: DVector::zeros(nx),
+                lu: DVector::zeros(nu),
+                lxx: z(nx, nx),
+                luu: z(nu, nu),
+                lux: z(nu, nx),
+            },
+            vx: DVector::zeros(nx),
+            vxx: z(nx, nx),
+            lam: DVector::zeros(nx),
+            lam_next: DVector::zeros(nx),
+            qx: DVector::zeros(nx),
+            qu: DVector::zeros(nu),
+            vf: z(nx, nx),
+            vg: z(nx, nu),
+            qxx: z(nx, nx),
+            quu: z(nu, nu),
+            qux: z(nu, nx),
+            chol: z(nu, nu),
+            m: z(nu, nx),
+            dx: vec![0.0; nx],
+        }
+    }
+
+    /// True when this workspace fits a problem of these sizes.
+    pub fn fits(&self, nx: usize, nu: usize, horizon: usize) -> bool {
+        self.nx == nx && self.nu == nu && self.horizon == horizon
+    }
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+    /// `x_t` of the last solve.
+    pub fn state(&self, t: usize) -> &[f64] {
+        &self.xs[t * self.nx..(t + 1) * self.nx]
+    }
+    /// `u_t` of the last solve.
+    pub fn control(&self, t: usize) -> &[f64] {
+        &self.us[t * self.nu..(t + 1) * self.nu]
+    }
+}
+
+/// Total cost of controls `us` from `x0`, writing the rollout into `xs`.
+pub fn rollout<D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    x0: &[f64],
+    us: &[f64],
+    xs: &mut [f64],
+) -> f64 {
+    let nx = dynamics.state_dim();
+    let nu = dynamics.control_dim();
+    let horizon = us.len() / nu;
+    xs[..nx].copy_from_slice(x0);
+    let mut j = 0.0;
+    for t in 0..horizon {
+        let (done, rest) = xs.split_at_mut((t + 1) * nx);
+        let x = &done[t * nx..];
+        let u = &us[t * nu..(t + 1) * nu];
+        j += cost.stage(t, x, u);
+        dynamics.step(x, u, &mut rest[..nx]);
+    }
+    j + cost.terminal(&xs[horizon * nx..(horizon + 1) * nx])
+}
+
+/// Solves from the controls already in `ws.us` (a warm start; zeros for a cold one).
+/// On return `ws.xs`, `ws.us` hold the best trajectory found.
+pub fn solve<D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    x0: &[f64],
+    settings: &Settings,
+    ws: &mut Workspace,
+) -> Report {
+    debug_assert!(ws.fits(dynamics.state_dim(), dynamics.control_dim(), ws.horizon));
+    let mut j = rollout(dynamics, cost, x0, &ws.us, &mut ws.xs);
+    let mut report = Report {
+        status: Status::MaxIterations,
+        cost: j,
+        iterations: 0,
+        gradient_norm: f64::INFINITY,
+    };
+    if !j.is_finite() {
+        report.status = Status::NonFinite;
+        return report;
+    }
+    let mut mu = settings.initial_regularization;
+    for iter in 0..settings.max_iterations {
+        // Backward pass (repeated with more regularisation if Q_uu is not positive definite).
+        let grad = loop {
+            match backward(dynamics, cost, ws, mu) {
+                Some(r) => break r,
+                None => {
+                    mu = (mu * 10.0).max(1e-6);
+                    if mu > settings.max_regularization {
+                        report.status = Status::LineSearchFailed;
+                        return report;
+                    }
+                }
+            }
+        };
+        report.gradient_norm = grad;
+        if !grad.is_finite() {
+            report.status = Status::NonFinite;
+            return report;
+        }
+        if grad < settings.gradient_tolerance {
+            report.status = Status::Converged;
+            return report;
+        }
+        // Forward pass with backtracking.
+        let mut accepted = None;
+        let mut alpha = 1.0;
+        for _ in 0..=settings.line_search_halvings {
+            let jn = forward(dynamics, cost, x0, ws, alpha);
+            if jn.is_finite() && jn < j {
+                accepted = Some(jn);
+                break;
+            }
+            alpha *= 0.5;
+        }
+        match accepted {
+            Some(jn) => {
+                std::mem::swap(&mut ws.xs, &mut ws.new_xs);
+                std::mem::swap(&mut ws.us, &mut ws.new_us);
+                let rel = (j - jn) / j.abs().max(1e-12);
+                j = jn;
+                report.cost = j;
+                report.iterations = iter + 1;
+                mu = (mu / 10.0).max(settings.initial_regularization);
+                if rel < settings.relative_tolerance {
+                    report.status = Status::Stalled;
+                    return report;
+                }
+            }
+            None => {
+                report.iterations = iter + 1;
+                mu *= 10.0;
+                if mu > settings.max_regularization {
+                    report.status = Status::LineSearchFailed;
+                    return report;
+                }
+            }
+        }
+    }
+    report
+}
+
+fn nonzeros(m: &DMatrix<f64>, out: &mut Vec<(usize, usize, f64)>) {
+    out.clear();
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            let v = m[(r, c)];
+            if v != 0.0 {
+                out.push((r, c, v));
+            }
+        }
+    }
+}
+
+/// One backward pass: gains into the workspace; returns the norm of dJ/dU, or `None`
+/// when the regularised Q_uu is not positive definite.
+fn backward<D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    ws: &mut Workspace,
+    mu: f64,
+) -> Option<f64> {
+    let (nx, nu, horizon) = (ws.nx, ws.nu, ws.horizon);
+    ws.vx.fill(0.0);
+    ws.vxx.fill(0.0);
+    cost.terminal_derivatives(&ws.xs[horizon * nx..], &mut ws.vx, &mut ws.vxx);
+    ws.lam.copy_from(&ws.vx);
+    let mut grad2 = 0.0;
+    for t in (0..horizon).rev() {
+        let x = &ws.xs[t * nx..(t + 1) * nx];
+        let u = &ws.us[t * nu..(t + 1) * nu];
+        ws.fx.fill(0.0);
+        ws.fu.fill(0.0);
+        dynamics.jacobians(x, u, &mut ws.fx, &mut ws.fu);
+        nonzeros(&ws.fx, &mut ws.nz_fx);
+        nonzeros(&ws.fu, &mut ws.nz_fu);
+        let d = &mut ws.d;
+        d.lx.fill(0.0);
+        d.lu.fill(0.0);
+        d.lxx.fill(0.0);
+        d.luu.fill(0.0);
+        d.lux.fill(0.0);
+        cost.stage_derivatives(t, x, u, d);
+
+        // Costate of the exact gradient: lam_t = lx + fx' lam_{t+1}; g_t = lu + fu' lam_{t+1}.
+        std::mem::swap(&mut ws.lam, &mut ws.lam_next);
+        ws.lam.copy_from(&d.lx);
+        ws.qu.copy_from(&d.lu); // temporarily the gradient
+        for &(r, c, v) in &ws.nz_fx {
+            ws.lam[c] += v * ws.lam_next[r];
+        }
+        for &(r, c, v) in &ws.nz_fu {
+            ws.qu[c] += v * ws.lam_next[r];
+        }
+        grad2 += ws.qu.norm_squared();
+
+        // Q-function expansion around the current trajectory.
+        ws.qx.copy_from(&d.lx);
+        ws.qu.copy_from(&d.lu);
+        for &(r, c, v) in &ws.nz_fx {
+            ws.qx[c] += v * ws.vx[r];
+        }
+        for &(r, c, v) in &ws.nz_fu {
+            ws.qu[c] += v * ws.vx[r];
+        }
+        // VF = Vxx fx, VG = Vxx fu (column by column over the nonzeros).
+        ws.vf.fill(0.0);
+        for &(r, c, v) in &ws.nz_fx {
+            for i in 0..nx {
+                ws.vf[(i, c)] += ws.vxx[(i, r)] * v;
+            }
+        }
+        ws.vg.fill(0.0);
+        for &(r, c, v) in &ws.nz_fu {
+            for i in 0..nx {
+                ws.vg[(i, c)] += ws.vxx[(i, r)] * v;
+            }
+        }
+        ws.qxx.copy_from(&d.lxx);
+        for &(r, c, v) in &ws.nz_fx {
+            for j in 0..nx {
+                ws.qxx[(c, j)] += v * ws.vf[(r, j)];
+            }
+        }
+        ws.quu.copy_from(&d.luu);
+        ws.qux.copy_from(&d.lux);
+        for &(r, c, v) in &ws.nz_fu {
+            for j in 0..nu {
+                ws.quu[(c, j)] += v * ws.vg[(r, j)];
+            }
+            for j in 0..nx {
+                ws.qux[(c, j)] += v * ws.vf[(r, j)];
+            }
+        }
+
+        // Gains: solve (Q_uu + mu I) [k K] = -[Q_u Q_ux].
+        ws.chol.copy_from(&ws.quu);
+        for i in 0..nu {
+            ws.chol[(i, i)] += mu;
+        }
+        if !cholesky_in_place(&mut ws.chol) {
+            return None;
+        }
+        let k = &mut ws.gains_k[t * nu..(t + 1) * nu];
+        for i in 0..nu {
+            k[i] = -ws.qu[i];
+        }
+        cholesky_solve(&ws.chol, k);
+        let kk = &mut ws.gains_kk[t];
+        for j in 0..nx {
+            let col = &mut kk.column_mut(j);
+            for i in 0..nu {
+                col[i] = -ws.qux[(i, j)];
+            }
+            let s = col.as_mut_slice();
+            cholesky_solve(&ws.chol, s);
+        }
+        let k = &ws.gains_k[t * nu..(t + 1) * nu];
+
+        // Value function: Vx = Qx + K'(Quu k + Qu) + Qux' k;
+        // Vxx = Qxx + K'(Quu K + Qux) + Qux' K.
+        // M = Quu K + Qux (nu x nx); w = Quu k + Qu.
+        ws.m.copy_from(&ws.qux);
+        for j in 0..nx {
+            for i in 0..nu {
+                let mut s = 0.0;
+                for l in 0..nu {
+                    s += ws.quu[(i, l)] * kk[(l, j)];
+                }
+                ws.m[(i, j)] += s;
+            }
+        }
+        for j in 0..nx {
+            let mut s = ws.qx[j];
+            for i in 0..nu {
+                let mut w = ws.qu[i];
+                for l in 0..nu {
+                    w += ws.quu[(i, l)] * k[l];
+                }
+                s += kk[(i, j)] * w + ws.qux[(i, j)] * k[i];
+            }
+            ws.vx[j] = s;
+        }
+        for j in 0..nx {
+            for i in 0..=j {
+                let mut s = ws.qxx[(i, j)];
+                for l in 0..nu {
+                    s += kk[(l, i)] * ws.m[(l, j)] + ws.qux[(l, i)] * kk[(l, j)];
+                }
+                ws.vxx[(i, j)] = s;
+            }
+        }
+        for j in 0..nx {
+            for i in j + 1..nx {
+                ws.vxx[(i, j)] = ws.vxx[(j, i)];
+            }
+        }
+    }
+    Some(grad2.sqrt())
+}
+
+/// Rolls out `u = u_bar + alpha k + K (x - x_bar)` into the `new_*` buffers; returns its cost.
+fn forward<D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    x0: &[f64],
+    ws: &mut Workspace,
+    alpha: f64,
+) -> f64 {
+    let (nx, nu, horizon) = (ws.nx, ws.nu, ws.horizon);
+    ws.new_xs[..nx].copy_from_slice(x0);
+    let mut j = 0.0;
+    for t in 0..horizon {
+        let (done, rest) = ws.new_xs.split_at_mut((t + 1) * nx);
+        let x = &done[t * nx..];
+        for i in 0..nx {
+            ws.dx[i] = x[i] - ws.xs[t * nx + i];
+        }
+        let kk = &ws.gains_kk[t];
+        let u = &mut ws.new_us[t * nu..(t + 1) * nu];
+        for i in 0..nu {
+            let mut s = ws.us[t * nu + i] + alpha * ws.gains_k[t * nu + i];
+            for j in 0..nx {
+                s += kk[(i, j)] * ws.dx[j];
+            }
+            u[i] = s;
+        }
+        j += cost.stage(t, x, u);
+        dynamics.step(x, u, &mut rest[..nx]);
+    }
+    j + cost.terminal(&ws.new_xs[horizon * nx..])
+}
+
+/// Lower Cholesky factor in place (upper part left as is). False if not positive definite.
+fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    true
+}
+
+/// Solves `L L' x = b` in place with the factor from [`cholesky_in_place`].
+fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[(i, k)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[(k, i)] * b[k];
+        }
+        b[i] = s / l[(i, i)];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x+ = A x + B u, cost x'Qx + u'Ru, terminal x'Qf x.
+    struct Lq {
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        q: DMatrix<f64>,
+        r: DMatrix<f64>,
+        qf: DMatrix<f64>,
+    }
+
+    impl Dynamics for Lq {
+        fn state_dim(&self) -> usize {
+            self.a.nrows()
+        }
+        fn control_dim(&self) -> usize {
+            self.b.ncols()
+        }
+        fn step(&self, x: &[f64], u: &[f64], next: &mut [f64]) {
+            let n =
+                &self.a * DVector::from_column_slice(x) + &self.b * DVector::from_column_slice(u);
+            next.copy_from_slice(n.as_slice());
+        }
+        fn jacobians(&self, _: &[f64], _: &[f64], fx: &mut DMatrix<f64>, fu: &mut DMatrix<f64>) {
+            fx.copy_from(&self.a);
+            fu.copy_from(&self.b);
+        }
+    }
+
+    impl Cost for Lq {
+        fn stage(&self, _: usize, x: &[f64], u: &[f64]) -> f64 {
+            let x = DVector::from_column_slice(x);
+            let u = DVector::from_column_slice(u);
+            (x.transpose() * &self.q * &x)[0] + (u.transpose() * &self.r * &u)[0]
+        }
+        fn stage_derivatives(&self, _: usize, x: &[f64], u: &[f64], d: &mut StageDerivatives) {
+            let x = DVector::from_column_slice(x);
+            let u = DVector::from_column_slice(u);
+            d.lx += 2.0 * &self.q * x;
+            d.lu += 2.0 * &self.r * u;
+            d.lxx += 2.0 * &self.q;
+            d.luu += 2.0 * &self.r;
+        }
+        fn terminal(&self, x: &[f64]) -> f64 {
+            let x = DVector::from_column_slice(x);
+            (x.transpose() * &self.qf * &x)[0]
+        }
+        fn terminal_derivatives(&self, x: &[f64], vx: &mut DVector<f64>, vxx: &mut DMatrix<f64>) {
+            *vx += 2.0 * &self.qf * DVector::from_column_slice(x);
+            *vxx += 2.0 * &self.qf;
+        }
+    }
+
+    #[test]
+    fn linear_quadratic_problem_matches_closed_form_lqr() {
+        let dt = 0.1;
+        let p = Lq {
+            a: DMatrix::from_row_slice(3, 3, &[1.0, dt, 0.0, 0.0, 1.0, dt, 0.0, 0.0, 1.0]),
+            b: DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 0.0, 0.1, dt, 0.0]),
+            q: DMatrix::from_diagonal(&DVector::from_vec(vec![1.0, 0.5, 0.1])),
+            r: DMatrix::from_diagonal(&DVector::from_vec(vec![0.3, 0.2])),
+            qf: DMatrix::from_diagonal(&DVector::from_vec(vec![10.0, 5.0, 1.0])),
+        };
+        let horizon = 25;
+        let x0 = [2.0, -1.0, 0.5];
+        // Closed form: Riccati recursion P_T = Qf, K_t = (R + B'PB)^-1 B'PA.
+        let mut pm = p.qf.clone();
+        let mut gains = vec![DMatrix::zeros(2, 3); horizon];
+        for t in (0..horizon).rev() {
+            let bt_p = p.b.transpose() * &pm;
+            let s = &p.r + &bt_p * &p.b;
+            let k = s.clone().cholesky().unwrap().solve(&(&bt_p * &p.a));
+            pm = &p.q + p.a.transpose() * &pm * (&p.a - &p.b * &k);
+            pm = 0.5 * (&pm + pm.transpose());
+            gains[t] = k;
+        }
+        let mut x = DVector::from_column_slice(&x0);
+        let mut us_ref = Vec::new();
+        for k in &gains {
+            let u = -(k * &x);
+            x = &p.a * &x + &p.b * &u;
+            us_ref.extend_from_slice(u.as_slice());
+        }
+        let j_ref = (DVector::from_column_slice(&x0).transpose()
+            * &pm
+            * DVector::from_column_slice(&x0))[0];
+
+        let mut ws = Workspace::new(3, 2, horizon);
+        let exact = Settings {
+            gradient_tolerance: 1e-10,
+            initial_regularization: 0.0,
+            ..Settings::default()
+        };
+        let r = solve(&p, &p, &x0, &exact, &mut ws);
+        assert!(matches!(r.status, Status::Converged), "{r:?}");
+        assert!(r.iterations <= 2, "LQ is solved in one Newton step: {r:?}");
+        assert!(
+            (r.cost - j_ref).abs() < 1e-9 * j_ref,
+            "{} vs {j_ref}",
+            r.cost
+        );
+        for (a, b) in ws.us.iter().zip(&us_ref) {
+            assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn cholesky_solves() {
+        let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let mut l = a.clone();
+        assert!(cholesky_in_place(&mut l));
+        let mut b = [1.0, 2.0, 3.0];
+        cholesky_solve(&l, &mut b);
+        let back = &a * DVector::from_column_slice(&b);
+        assert!((back - DVector::from_vec(vec![1.0, 2.0, 3.0])).norm() < 1e-12);
+        let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_in_place(&mut bad));
+    }
+}
