@@ -52,7 +52,7 @@ pub struct Settings {
     pub max_iterations: usize,
     /// Stop when the 2-norm of dJ/dU falls below this. Default 1e-4.
     pub gradient_tolerance: f64,
-    /// Stop when an accepted step lowers the cost by less than this fraction. Default 1e-10.
+    /// Stop when an accepted step lowers the cost by less than this fraction. Default 1e-12.
     pub relative_tolerance: f64,
     /// Line-search halvings tried (alpha down to 2^-n). Default 14.
     pub line_search_halvings: u32,
@@ -67,7 +67,7 @@ impl Default for Settings {
         Self {
             max_iterations: 100,
             gradient_tolerance: 1e-4,
-            relative_tolerance: 1e-10,
+            relative_tolerance: 1e-12,
             line_search_halvings: 14,
             initial_regularization: 1e-6,
             max_regularization: 1e8,

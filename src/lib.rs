@@ -25,6 +25,7 @@ pub mod builtin;
 pub mod dynamics;
 pub mod geometry;
 pub mod ilqr;
+pub mod ipg;
 pub mod map;
 pub mod output;
 pub mod planner;

@@ -1,0 +1,65 @@
+//! The reference imagined game (shared/reference/ipg_game_T20.json) is solved to a cost at
+//! or below the independent implementation's optimum.
+
+use ipgsim::ilqr::{Settings, Status, Workspace, solve};
+use ipgsim::ipg::reference;
+
+fn reference_file() -> String {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/reference/ipg_game_T20.json");
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn reference_game_reaches_the_reference_cost() {
+    let r = reference::parse(&reference_file()).unwrap();
+    let expected = r.result.unwrap();
+    let g = &r.game;
+    let mut ws = Workspace::new(4 * g.n(), 2 * g.n(), r.horizon);
+    let x0 = g.x0();
+    let zero_cost = ipgsim::ilqr::rollout(g, g, &x0, &ws.us.clone(), &mut ws.xs.clone());
+    assert!(
+        (zero_cost - 438.021).abs() < 1e-2,
+        "cost at zero controls {zero_cost}"
+    );
+    let report = solve(g, g, &x0, &Settings::default(), &mut ws);
+    println!("{report:?}");
+    assert!(
+        matches!(report.status, Status::Converged | Status::Stalled),
+        "{report:?}"
+    );
+    // Same stopping rule as the reference (gradient norm 1e-4): the same optimum to 1e-9.
+    assert!(
+        report.cost <= expected.cost * (1.0 + 1e-9),
+        "{} > reference {}",
+        report.cost,
+        expected.cost
+    );
+    // Solved a little tighter, it lands at or below the reference.
+    let tight = Settings {
+        gradient_tolerance: 1e-7,
+        ..Settings::default()
+    };
+    let mut ws = Workspace::new(4 * g.n(), 2 * g.n(), r.horizon);
+    let report = solve(g, g, &x0, &tight, &mut ws);
+    println!("{report:?}");
+    assert!(
+        report.cost <= expected.cost,
+        "{} > reference {}",
+        report.cost,
+        expected.cost
+    );
+    // The agents end the plan apart: the pair penalty did not stall the solver.
+    let xs = &ws.xs;
+    let nx = 4 * g.n();
+    for t in 0..=r.horizon {
+        for i in 0..g.n() {
+            for j in i + 1..g.n() {
+                let d = ((xs[t * nx + 4 * i] - xs[t * nx + 4 * j]).powi(2)
+                    + (xs[t * nx + 4 * i + 1] - xs[t * nx + 4 * j + 1]).powi(2))
+                .sqrt();
+                assert!(d > 0.5, "agents {i} and {j} {d} m apart at t = {t}");
+            }
+        }
+    }
+}
