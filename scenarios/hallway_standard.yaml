@@ -1,4 +1,4 @@
-# Hallway, standard: a 5 m long corridor only 1.2 m wide between two open halls.
+# Hallway, standard: a 2 m long passage only 1.2 m wide between two open halls.
 # With agents of radius 0.35 m (0.7 m wide) only one fits in the corridor at a time,
 # so two agents meeting head-on must have one back out and yield.
 #
@@ -9,7 +9,7 @@
 #   y =-0.6 |              +----------------------+              |
 #           |              |######## wall ########|              |
 #   y =-2.5 +------------------------------------------+
-#         x = -7        x = -2.5             x = 2.5          x = 7
+#         x = -7        x = -1               x = 1            x = 7
 name: hallway_standard
 description: two agents head-on in a corridor that fits only one
 dt: 0.1                 # s
@@ -18,8 +18,8 @@ seed: 0
 on_collision: stop
 boundary: {min: [-7.0, -2.5], max: [7.0, 2.5]}
 obstacles:
-  - {shape: rectangle, name: wall_north, center: [0.0, 1.55], size: [5.0, 1.9]}
-  - {shape: rectangle, name: wall_south, center: [0.0, -1.55], size: [5.0, 1.9]}
+  - {shape: rectangle, name: wall_north, center: [0.0, 1.55], size: [2.0, 1.9]}
+  - {shape: rectangle, name: wall_south, center: [0.0, -1.55], size: [2.0, 1.9]}
 zones:
   west: {min: [-7.0, -2.5], max: [-3.5, 2.5]}
   east: {min: [3.5, -2.5], max: [7.0, 2.5]}

@@ -18,6 +18,7 @@ pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
     "intersection_wide",
     "u_turn",
     "u_turn_wide",
+    "ipg_hallway",
 );
 
 /// Built-in agent profiles: (name, YAML).
@@ -25,6 +26,7 @@ pub const PROFILES: &[(&str, &str)] = embed!("agents":
     "blind",
     "blind_fast",
     "external",
+    "ipg",
 );
 
 /// The scene run when `ipgsim run` gets no scene.

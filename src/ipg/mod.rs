@@ -5,8 +5,8 @@
 //! closed-loop `ipg` planner built on them and [`crate::ilqr`].
 
 pub mod game;
-// pub mod planner;
+pub mod planner;
 pub mod reference;
 
 pub use game::{CostTerms, Game, GameAgent, InputBounds, ObstacleShape, ObstacleTerm, Walls};
-// pub use planner::{IpgConfig, IpgPlanner};
+pub use planner::{IpgConfig, IpgPlanner};

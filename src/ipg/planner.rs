@@ -1,0 +1,828 @@
+//! The `ipg` planner: each step the ego imagines a potential game with its k nearest
+//! observed agents (assumed to share its interaction parameters and to head for their
+//! estimated goals), solves it with iLQR from several initialisations, and applies only
+//! its own first control. Agents never share plans.
+//!
+//! The paper's practical techniques are all here and all switchable: multiple solutions,
+//! adaptive safety distance, conservative assumption, deadlock resolution (raising the
+//! safety distance, or aggressive goal estimation), parameter randomisation.
+
+use std::collections::BTreeMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::game::{Game, GameAgent, InputBounds, ObstacleShape, ObstacleTerm, Walls};
+use crate::agent::AgentId;
+use crate::dynamics::{Control, Dynamics as Model, Limits, State};
+use crate::geometry::{Shape, Vec2};
+use crate::ilqr::{self, Settings, Status, Workspace};
+use crate::planner::{
+    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError, Prediction,
+};
+
+fn d_horizon() -> usize {
+    20
+}
+fn d_neighbours() -> usize {
+    3
+}
+fn d_q() -> [f64; 4] {
+    [0.01, 0.01, 0.0, 0.0]
+}
+fn d_r() -> [f64; 2] {
+    [1.0, 1.0]
+}
+fn d_safety_weight() -> f64 {
+    40.0
+}
+fn d_reverse_weight() -> f64 {
+    10.0
+}
+fn d_safety_distance() -> f64 {
+    1.5
+}
+fn d_obstacle_weight() -> f64 {
+    40.0
+}
+fn d_obstacle_margin() -> f64 {
+    0.1
+}
+fn d_bounds_weight() -> f64 {
+    10.0
+}
+fn d_solver() -> Settings {
+    Settings {
+        max_iterations: 30,
+        gradient_tolerance: 1e-3,
+        ..Settings::default()
+    }
+}
+
+/// Parameters of the `ipg` planner (paper, Appendix A table for the defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IpgConfig {
+    /// Planning horizon (steps of the scene's dt). Default 20 (2 s at dt = 0.1).
+    #[serde(default = "d_horizon")]
+    pub horizon: usize,
+    /// How many nearest observed agents join the imagined game. Default 3.
+    #[serde(default = "d_neighbours")]
+    pub neighbours: usize,
+    /// Q: stage weights on `(px, py, theta, v) - goal`. Default [0.01, 0.01, 0, 0].
+    #[serde(default = "d_q", alias = "Q")]
+    pub goal_weights: [f64; 4],
+    /// Qf: terminal weights. Default: `goal_weights`.
+    #[serde(default, alias = "Qf", skip_serializing_if = "Option::is_none")]
+    pub terminal_weights: Option<[f64; 4]>,
+    /// R: weights on `(a, w)`. Default [1, 1].
+    #[serde(default = "d_r", alias = "R")]
+    pub input_weights: [f64; 2],
+    /// D: pair safety weight. Default 40.
+    #[serde(default = "d_safety_weight", alias = "D")]
+    pub safety_weight: f64,
+    /// B: reverse-driving weight. Default 10.
+    #[serde(default = "d_reverse_weight", alias = "B")]
+    pub reverse_weight: f64,
+    /// d_safe: centre distance below which the pair penalty acts (m). Default 1.5
+    /// (the paper's 1.2-2.0 range).
+    #[serde(default = "d_safety_distance")]
+    pub safety_distance: f64,
+    /// Weight of obstacle and boundary penalties. Default 40.
+    #[serde(default = "d_obstacle_weight")]
+    pub obstacle_weight: f64,
+    /// Obstacle penalties start this far beyond the body radius (m). Default 0.1.
+    #[serde(default = "d_obstacle_margin")]
+    pub obstacle_margin: f64,
+    /// Weight of the soft input and speed limits. Default 10.
+    #[serde(default = "d_bounds_weight")]
+    pub bounds_weight: f64,
+    /// iLQR settings. Defaults: 30 iterations, gradient tolerance 1e-3.
+    #[serde(default = "d_solver")]
+    pub solver: Settings,
+    #[serde(default)]
+    pub multiple_solutions: MultipleSolutions,
+    #[serde(default)]
+    pub adaptive_safety: AdaptiveSafety,
+    #[serde(default)]
+    pub conservative: Conservative,
+    #[serde(default)]
+    pub deadlock: DeadlockConfig,
+    /// Per-agent parameter ranges sampled once from the agent's seed.
+    #[serde(default)]
+    pub randomize: Randomize,
+    /// Estimated goals of others are set to where they are (they are assumed to yield)
+    /// from the start. Default false.
+    #[serde(default)]
+    pub aggressive: bool,
+}
+
+/// Several initialisations solved in parallel; the cheapest collision-free plan wins.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MultipleSolutions {
+    /// Default true. Off: one solve from the previous plan (or zeros), as the
+    /// paper's "single solution" ablation.
+    pub enabled: bool,
+    /// Gaussian-noise initialisations, biased in turn to accelerate, decelerate, turn
+    /// left, turn right. Default 4.
+    pub noise_samples: usize,
+    /// Bias of the noise means: `[a (m/s^2), w (rad/s)]`. Default [0.8, 0.8].
+    pub bias: [f64; 2],
+    /// Standard deviation of the noise: `[a, w]`. Default [0.3, 0.3].
+    pub std: [f64; 2],
+    /// Also start from every agent's single-agent solution. Default true.
+    pub single_agent: bool,
+}
+
+impl Default for MultipleSolutions {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            noise_samples: 4,
+            bias: [0.8, 0.8],
+            std: [0.3, 0.3],
+            single_agent: true,
+        }
+    }
+}
+
+/// d_safe from the slowest involved agent: small when traffic is slow.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdaptiveSafety {
+    /// Default true.
+    pub enabled: bool,
+    /// d_safe when the slowest agent stands still (m). Default: sum of radii + 0.5.
+    pub min_distance: Option<f64>,
+    /// At or above this slowest speed d_safe is the full `safety_distance` (m/s). Default 0.6.
+    pub full_speed: f64,
+}
+
+impl Default for AdaptiveSafety {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_distance: None,
+            full_speed: 0.6,
+        }
+    }
+}
+
+/// Others' input limits shrunk: the ego expects no drastic moves from them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Conservative {
+    /// Default true.
+    pub enabled: bool,
+    /// Others' `a_max` and `w_max` are multiplied by this, in (0, 1]. Default 0.5.
+    pub factor: f64,
+}
+
+impl Default for Conservative {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            factor: 0.5,
+        }
+    }
+}
+
+/// How a detected deadlock is broken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeadlockStrategy {
+    /// Raise the ego's safety distance (it yields more readily).
+    RaiseSafety,
+    /// Assume the others yield: their estimated goals become their positions until they move.
+    Aggressive,
+    /// Pick one of the two at random each time.
+    Either,
+}
+
+/// Deadlock detection and resolution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DeadlockConfig {
+    /// Default true.
+    pub enabled: bool,
+    /// Steps over which progress is judged. Default 30.
+    pub window: usize,
+    /// Less displacement than this over the window (ego and neighbours) is no progress (m).
+    /// Default 0.15.
+    pub displacement: f64,
+    /// Default `either`.
+    pub strategy: DeadlockStrategy,
+    /// Chance that this agent acts on a detected deadlock (so that not all do). Default 0.5.
+    pub probability: f64,
+    /// Safety distance added by `raise_safety` (m). Default 0.4.
+    pub raise: f64,
+    /// Steps a resolution stays active. Default 40.
+    pub hold: usize,
+    /// An agent assumed to yield counts as moving again above this speed (m/s). Default 0.15.
+    pub revert_speed: f64,
+}
+
+impl Default for DeadlockConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            window: 30,
+            displacement: 0.15,
+            strategy: DeadlockStrategy::Either,
+            probability: 0.5,
+            raise: 0.4,
+            hold: 40,
+            revert_speed: 0.15,
+        }
+    }
+}
+
+/// Uniform ranges `[low, high]` sampled once per agent.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Randomize {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety_distance: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety_weight: Option<[f64; 2]>,
+    /// Scales both position entries of `goal_weights`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_weight_scale: Option<[f64; 2]>,
+}
+
+fn err(field: &str, msg: impl Into<String>) -> ConfigError {
+    ConfigError::new(field, msg)
+}
+
+fn nonneg(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be finite and >= 0 (got {v})")))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be finite and > 0 (got {v})")))
+    }
+}
+
+fn range(field: &str, r: Option<[f64; 2]>) -> Result<(), ConfigError> {
+    if let Some([lo, hi]) = r
+        && !(lo >= 0.0 && lo <= hi && hi.is_finite())
+    {
+        return Err(err(
+            field,
+            format!("needs 0 <= low <= high (got [{lo}, {hi}])"),
+        ));
+    }
+    Ok(())
+}
+
+impl IpgConfig {
+    fn validate(&self) -> Result<(), ConfigError> {
+        if self.horizon == 0 {
+            return Err(err("horizon", "must be at least 1"));
+        }
+        for (k, w) in self.goal_weights.iter().enumerate() {
+            nonneg(&format!("goal_weights[{k}]"), *w)?;
+        }
+        if let Some(qf) = &self.terminal_weights {
+            for (k, w) in qf.iter().enumerate() {
+                nonneg(&format!("terminal_weights[{k}]"), *w)?;
+            }
+        }
+        for (k, w) in self.input_weights.iter().enumerate() {
+            positive(&format!("input_weights[{k}]"), *w)?;
+        }
+        nonneg("safety_weight", self.safety_weight)?;
+        nonneg("reverse_weight", self.reverse_weight)?;
+        positive("safety_distance", self.safety_distance)?;
+        nonneg("obstacle_weight", self.obstacle_weight)?;
+        nonneg("obstacle_margin", self.obstacle_margin)?;
+        nonneg("bounds_weight", self.bounds_weight)?;
+        self.solver
+            .validate()
+            .map_err(|(f, m)| err(&format!("solver.{f}"), m))?;
+        let m = &self.multiple_solutions;
+        for k in 0..2 {
+            nonneg(&format!("multiple_solutions.bias[{k}]"), m.bias[k])?;
+            nonneg(&format!("multiple_solutions.std[{k}]"), m.std[k])?;
+        }
+        if let Some(d) = self.adaptive_safety.min_distance {
+            positive("adaptive_safety.min_distance", d)?;
+        }
+        positive(
+            "adaptive_safety.full_speed",
+            self.adaptive_safety.full_speed,
+        )?;
+        let f = self.conservative.factor;
+        if !(f > 0.0 && f <= 1.0) {
+            return Err(err(
+                "conservative.factor",
+                format!("must be in (0, 1] (got {f})"),
+            ));
+        }
+        let d = &self.deadlock;
+        if d.window == 0 {
+            return Err(err("deadlock.window", "must be at least 1"));
+        }
+        nonneg("deadlock.displacement", d.displacement)?;
+        if !(0.0..=1.0).contains(&d.probability) {
+            return Err(err(
+                "deadlock.probability",
+                format!("must be in [0, 1] (got {})", d.probability),
+            ));
+        }
+        nonneg("deadlock.raise", d.raise)?;
+        nonneg("deadlock.revert_speed", d.revert_speed)?;
+        range("randomize.safety_distance", self.randomize.safety_distance)?;
+        range("randomize.safety_weight", self.randomize.safety_weight)?;
+        range(
+            "randomize.goal_weight_scale",
+            self.randomize.goal_weight_scale,
+        )?;
+        Ok(())
+    }
+}
+
+#[typetag::serde(name = "ipg")]
+impl PlannerConfig for IpgConfig {
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
+        self.validate()?;
+        if ctx.dynamics != Model::Unicycle {
+            return Err(err(
+                "type",
+                "ipg plans for unicycle agents; this agent is holonomic",
+            ));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(ctx.seed);
+        let mut p = self.clone();
+        if let Some([lo, hi]) = p.randomize.safety_distance {
+            p.safety_distance = rng.random_range(lo..=hi);
+        }
+        if let Some([lo, hi]) = p.randomize.safety_weight {
+            p.safety_weight = rng.random_range(lo..=hi);
+        }
+        if let Some([lo, hi]) = p.randomize.goal_weight_scale {
+            let s = rng.random_range(lo..=hi);
+            p.goal_weights[0] *= s;
+            p.goal_weights[1] *= s;
+        }
+        Ok(Box::new(IpgPlanner {
+            radius: ctx.radius,
+            cfg: p,
+            rng,
+            previous: BTreeMap::new(),
+            workspaces: Vec::new(),
+            single: None,
+            history: Vec::new(),
+            raised_until: None,
+            yielding: BTreeMap::new(),
+        }))
+    }
+}
+
+/// The `ipg` planner of one agent.
+pub struct IpgPlanner {
+    cfg: IpgConfig,
+    radius: f64,
+    rng: ChaCha8Rng,
+    /// Last chosen plan's controls per agent id (for the warm start).
+    previous: BTreeMap<AgentId, Vec<[f64; 2]>>,
+    /// One workspace per initialisation, for the current game size.
+    workspaces: Vec<Workspace>,
+    /// Workspace of single-agent solves.
+    single: Option<Workspace>,
+    /// (step, ego position, neighbour positions) over the deadlock window.
+    history: Vec<(u64, Vec2, Vec<(AgentId, Vec2)>)>,
+    /// Step until which the raised safety distance holds.
+    raised_until: Option<u64>,
+    /// Agents assumed to yield (aggressive planning): id -> step since.
+    yielding: BTreeMap<AgentId, u64>,
+}
+
+impl IpgPlanner {
+    /// The effective parameters after randomisation.
+    pub fn config(&self) -> &IpgConfig {
+        &self.cfg
+    }
+
+    fn game(&self, obs: &Observation<'_>, neighbours: &[usize]) -> (Game, f64) {
+        let cfg = &self.cfg;
+        let ego = &obs.ego;
+        let qf = cfg.terminal_weights.unwrap_or(cfg.goal_weights);
+        let ego_bounds = bounds(&ego.limits, 1.0);
+        let factor = if cfg.conservative.enabled {
+            cfg.conservative.factor
+        } else {
+            1.0
+        };
+        let goal_state =
+            |s: State, g: Vec2, heading: Option<f64>| [g.x, g.y, heading.unwrap_or(s.theta), 0.0];
+        let mut agents = vec![GameAgent {
+            x0: to4(ego.state),
+            goal: goal_state(ego.state, ego.goal.position(), ego.goal.heading),
+            q: cfg.goal_weights,
+            r: cfg.input_weights,
+            qf,
+            bounds: ego_bounds,
+        }];
+        let aggressive = cfg.aggressive;
+        for &k in neighbours {
+            let o = &obs.others[k];
+            let goal = if aggressive || self.yielding.contains_key(&o.id) {
+                o.state.position()
+            } else {
+                o.goal_estimate.position()
+            };
+            agents.push(GameAgent {
+                x0: to4(o.state),
+                goal: goal_state(o.state, goal, o.goal_estimate.heading),
+                q: cfg.goal_weights,
+                r: cfg.input_weights,
+                qf,
+                // Others are imagined with the ego's limits, shrunk when conservative.
+                bounds: bounds(&ego.limits, factor),
+            });
+        }
+        // Safety distance: the ego's, raised by deadlock resolution, adapted to speed.
+        let mut d_safe = cfg.safety_distance;
+        if self.raised_until.is_some_and(|s| obs.step < s) {
+            d_safe += cfg.deadlock.raise;
+        }
+        if cfg.adaptive_safety.enabled && !neighbours.is_empty() {
+            let slowest = agents
+                .iter()
+                .map(|a| a.x0[3].abs())
+                .fold(f64::INFINITY, f64::min);
+            let r_max = neighbours
+                .iter()
+                .map(|&k| obs.others[k].radius)
+                .fold(0.0f64, f64::max);
+            let floor = cfg
+                .adaptive_safety
+                .min_distance
+                .unwrap_or(self.radius + r_max + 0.5)
+                .min(d_safe);
+            let s = (slowest / cfg.adaptive_safety.full_speed).clamp(0.0, 1.0);
+            d_safe = floor + (d_safe - floor) * s;
+        }
+        let clearance = self.radius + cfg.obstacle_margin;
+        let mut obstacles: Vec<ObstacleTerm> = obs
+            .map
+            .obstacles
+            .iter()
+            .map(|o| ObstacleTerm {
+                shape: ObstacleShape::from_shape(o.shape()),
+                weight: cfg.obstacle_weight,
+                clearance,
+            })
+            .collect();
+        // Agents that will not move again are obstacles, not players.
+        for o in obs.others.iter().filter(|o| o.is_static) {
+            obstacles.push(ObstacleTerm {
+                shape: ObstacleShape::from_shape(&Shape::Circle {
+                    center: [o.state.x, o.state.y],
+                    radius: o.radius,
+                }),
+                weight: cfg.obstacle_weight,
+                clearance,
+            });
+        }
+        let b = obs.map.boundary;
+        let game = Game {
+            dt: obs.dt,
+            agents,
+            pair_weight: cfg.safety_weight,
+            safety_distance: d_safe,
+            reverse_weight: cfg.reverse_weight,
+            obstacles,
+            walls: Some(Walls {
+                x_min: Some(b.min[0]),
+                x_max: Some(b.max[0]),
+                y_min: Some(b.min[1]),
+                y_max: Some(b.max[1]),
+                weight: cfg.obstacle_weight,
+                clearance,
+            }),
+            bounds_weight: cfg.bounds_weight,
+        };
+        (game, d_safe)
+    }
+
+    /// Watches progress and starts a resolution when ego and neighbours are stuck.
+    fn update_deadlock(&mut self, obs: &Observation<'_>, neighbours: &[usize]) -> bool {
+        let d = self.cfg.deadlock.clone();
+        // Agents assumed to yield that move again get their real goals back.
+        self.yielding.retain(|id, since| {
+            let moving = obs
+                .others
+                .iter()
+                .find(|o| o.id == *id)
+                .is_some_and(|o| o.state.v.abs() > d.revert_speed);
+            !(moving && obs.step > *since + 5) && obs.step < *since + d.hold as u64
+        });
+        if !d.enabled {
+            return false;
+        }
+        let p = obs.ego.state.position();
+        let near: Vec<(AgentId, Vec2)> = neighbours
+            .iter()
+            .map(|&k| (obs.others[k].id, obs.others[k].state.position()))
+            .collect();
+        self.history.push((obs.step, p, near));
+        if self.history.len() > d.window {
+            self.history.remove(0);
+        }
+        if self.history.len() < d.window || neighbours.is_empty() {
+            return false;
+        }
+        let at_goal = (p - obs.ego.goal.position()).norm() <= 2.0 * obs.ego.goal.tolerance;
+        let (_, p0, near0) = &self.history[0];
+        let ego_stuck = (p - p0).norm() < d.displacement;
+        let others_stuck = self.history.last().is_some_and(|(_, _, now)| {
+            now.iter().all(|(id, q)| {
+                near0
+                    .iter()
+                    .find(|(i, _)| i == id)
+                    .is_none_or(|(_, q0)| (q - q0).norm() < d.displacement)
+            })
+        });
+        if at_goal || !ego_stuck || !others_stuck {
+            return false;
+        }
+        self.history.clear();
+        if self.rng.random::<f64>() >= d.probability {
+            return false;
+        }
+        let strategy = match d.strategy {
+            DeadlockStrategy::Either => {
+                if self.rng.random::<bool>() {
+                    DeadlockStrategy::RaiseSafety
+                } else {
+                    DeadlockStrategy::Aggressive
+                }
+            }
+            s => s,
+        };
+        match strategy {
+            DeadlockStrategy::RaiseSafety => self.raised_until = Some(obs.step + d.hold as u64),
+            _ => {
+                for &k in neighbours {
+                    self.yielding.insert(obs.others[k].id, obs.step);
+                }
+            }
+        }
+        true
+    }
+
+    /// Initial control sequences (flattened, `T x 2N`) to solve from.
+    fn initialisations(&mut self, game: &Game, ids: &[AgentId]) -> Vec<(&'static str, Vec<f64>)> {
+        let n = game.n();
+        let t_len = self.cfg.horizon;
+        let nu = 2 * n;
+        // The previous plan shifted by one step, per agent (zeros for newcomers).
+        let mut warm = vec![0.0; t_len * nu];
+        let mut have_warm = false;
+        for (i, id) in ids.iter().enumerate() {
+            if let Some(prev) = self.previous.get(id) {
+                have_warm = true;
+                for t in 0..t_len {
+                    let src = prev.get(t + 1).or(prev.last()).copied().unwrap_or([0.0; 2]);
+                    warm[t * nu + 2 * i] = src[0];
+                    warm[t * nu + 2 * i + 1] = src[1];
+                }
+            }
+        }
+        let mut inits = vec![if have_warm {
+            ("warm", warm)
+        } else {
+            ("zero", vec![0.0; t_len * nu])
+        }];
+        let m = self.cfg.multiple_solutions.clone();
+        if !m.enabled {
+            return inits;
+        }
+        if have_warm {
+            inits.push(("zero", vec![0.0; t_len * nu]));
+        }
+        let biases = [
+            ("accelerate", [m.bias[0], 0.0]),
+            ("decelerate", [-m.bias[0], 0.0]),
+            ("left", [0.0, m.bias[1]]),
+            ("right", [0.0, -m.bias[1]]),
+        ];
+        let na = Normal::new(0.0, m.std[0].max(1e-12)).expect("finite std");
+        let nw = Normal::new(0.0, m.std[1].max(1e-12)).expect("finite std");
+        for s in 0..m.noise_samples {
+            let (name, bias) = biases[s % biases.len()];
+            let mut u = vec![0.0; t_len * nu];
+            for t in 0..t_len {
+                for i in 0..n {
+                    // Everyone gets the same bias (in a head-on meeting "all turn left"
+                    // is the passing manoeuvre), plus independent noise.
+                    u[t * nu + 2 * i] = bias[0] + na.sample(&mut self.rng);
+                    u[t * nu + 2 * i + 1] = bias[1] + nw.sample(&mut self.rng);
+                }
+            }
+            inits.push((name, u));
+        }
+        if m.single_agent {
+            inits.push(("single_agent", self.single_agent_solutions(game)));
+        }
+        inits
+    }
+
+    /// Each agent's plan alone (goal, input, obstacles; nobody else), stacked.
+    fn single_agent_solutions(&mut self, game: &Game) -> Vec<f64> {
+        let t_len = self.cfg.horizon;
+        let n = game.n();
+        let ws = self
+            .single
+            .get_or_insert_with(|| Workspace::new(4, 2, t_len));
+        let mut out = vec![0.0; t_len * 2 * n];
+        for i in 0..n {
+            let solo = Game {
+                agents: vec![game.agents[i].clone()],
+                ..game.clone()
+            };
+            ws.us.fill(0.0);
+            let x0 = solo.x0();
+            let _ = ilqr::solve(&solo, &solo, &x0, &self.cfg.solver, ws);
+            for t in 0..t_len {
+                out[t * 2 * n + 2 * i] = ws.us[2 * t];
+                out[t * 2 * n + 2 * i + 1] = ws.us[2 * t + 1];
+            }
+        }
+        out
+    }
+}
+
+fn to4(s: State) -> [f64; 4] {
+    [s.x, s.y, s.theta, s.v]
+}
+
+fn bounds(l: &Limits, factor: f64) -> InputBounds {
+    InputBounds {
+        a_max: l.a_max * factor,
+        w_max: l.w_max * factor,
+        v_max: l.v_max,
+        v_min: Some(l.v_min),
+    }
+}
+
+/// True when no two agents overlap and no agent is inside an obstacle along the plan.
+fn collision_free(game: &Game, xs: &[f64], radii: &[f64]) -> bool {
+    let n = game.n();
+    let nx = 4 * n;
+    let steps = xs.len() / nx;
+    for t in 1..steps {
+        let x = &xs[t * nx..(t + 1) * nx];
+        for i in 0..n {
+            let pi = Vec2::new(x[4 * i], x[4 * i + 1]);
+            for j in i + 1..n {
+                let pj = Vec2::new(x[4 * j], x[4 * j + 1]);
+                if (pi - pj).norm() < radii[i] + radii[j] {
+                    return false;
+                }
+            }
+            for o in &game.obstacles {
+                if o.shape.signed_distance(pi).0 < radii[i] {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+impl Planner for IpgPlanner {
+    fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
+        let neighbours: Vec<usize> = obs
+            .others
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| !o.is_static)
+            .map(|(k, _)| k)
+            .take(self.cfg.neighbours)
+            .collect();
+        let deadlock = self.update_deadlock(obs, &neighbours);
+        let (game, d_safe) = self.game(obs, &neighbours);
+        let ids: Vec<AgentId> = std::iter::once(obs.ego.id)
+            .chain(neighbours.iter().map(|&k| obs.others[k].id))
+            .collect();
+        let radii: Vec<f64> = std::iter::once(obs.ego.radius)
+            .chain(neighbours.iter().map(|&k| obs.others[k].radius))
+            .collect();
+        let (nx, nu, t_len) = (4 * game.n(), 2 * game.n(), self.cfg.horizon);
+        let inits = self.initialisations(&game, &ids);
+        if self.workspaces.len() < inits.len() || !self.workspaces[0].fits(nx, nu, t_len) {
+            self.workspaces = (0..inits.len())
+                .map(|_| Workspace::new(nx, nu, t_len))
+                .collect();
+        }
+        let x0 = game.x0();
+        let settings = self.cfg.solver;
+        let results: Vec<ilqr::Report> = self.workspaces[..inits.len()]
+            .par_iter_mut()
+            .zip(inits.par_iter())
+            .map(|(ws, (_, u0))| {
+                ws.us.copy_from_slice(u0);
+                ilqr::solve(&game, &game, &x0, &settings, ws)
+            })
+            .collect();
+        // Cheapest collision-free solution; the cheapest of all if none is.
+        let usable =
+            |k: usize| results[k].status != Status::NonFinite && results[k].cost.is_finite();
+        let cheapest = |feasible_only: bool| {
+            (0..results.len())
+                .filter(|&k| usable(k))
+                .filter(|&k| {
+                    !feasible_only || collision_free(&game, &self.workspaces[k].xs, &radii)
+                })
+                .min_by(|&a, &b| results[a].cost.total_cmp(&results[b].cost).then(a.cmp(&b)))
+        };
+        let (best, feasible) = match cheapest(true) {
+            Some(k) => (k, true),
+            None => match cheapest(false) {
+                Some(k) => (k, false),
+                None => {
+                    self.previous.clear();
+                    return Err(PlannerError(format!(
+                        "ipg: every iLQR solve failed ({})",
+                        results[0].status.name()
+                    )));
+                }
+            },
+        };
+        let ws = &self.workspaces[best];
+        let report = results[best];
+        let (a, w) = (ws.us[0], ws.us[1]);
+        if !(a.is_finite() && w.is_finite()) {
+            self.previous.clear();
+            return Err(PlannerError(
+                "ipg: solver returned a non-finite control".into(),
+            ));
+        }
+        // Remember every agent's planned controls for the next warm start.
+        self.previous.clear();
+        for (i, id) in ids.iter().enumerate() {
+            let seq = (0..t_len)
+                .map(|t| [ws.us[t * nu + 2 * i], ws.us[t * nu + 2 * i + 1]])
+                .collect();
+            self.previous.insert(*id, seq);
+        }
+        let states = |i: usize| -> Vec<State> {
+            (0..=t_len)
+                .map(|t| {
+                    let x = &ws.xs[t * nx + 4 * i..t * nx + 4 * i + 4];
+                    State::new(x[0], x[1], x[2], x[3])
+                })
+                .collect()
+        };
+        let terms = game.trajectory_terms(&ws.xs, &ws.us);
+        let mut plan = Plan::control(Control::Unicycle { a, w });
+        plan.trajectory = states(0);
+        plan.predictions = (1..game.n())
+            .map(|i| Prediction {
+                agent: ids[i],
+                states: states(i),
+            })
+            .collect();
+        plan.diagnostics = vec![
+            ("cost".into(), report.cost),
+            ("Q_term".into(), terms.ego_goal),
+            ("D_term".into(), terms.safety),
+            ("iterations".into(), report.iterations as f64),
+            ("gradient_norm".into(), report.gradient_norm),
+            ("candidates".into(), results.len() as f64),
+            ("chosen".into(), best as f64),
+            ("d_safe".into(), d_safe),
+            ("neighbours".into(), neighbours.len() as f64),
+            ("feasible".into(), if feasible { 1.0 } else { 0.0 }),
+            ("deadlock".into(), if deadlock { 1.0 } else { 0.0 }),
+            ("yielding_assumed".into(), self.yielding.len() as f64),
+        ];
+        plan.status = Some(format!(
+            "{}{}",
+            report.status.name(),
+            if feasible { "" } else { ",infeasible" }
+        ));
+        Ok(plan)
+    }
+
+    fn reset(&mut self) {
+        self.previous.clear();
+        self.history.clear();
+        self.raised_until = None;
+        self.yielding.clear();
+    }
+}
