@@ -17,7 +17,7 @@ fn main() {
     });
     while sim.step() {
         let step = sim.world().step;
-        if step % every != 0 {
+        if !step.is_multiple_of(every.max(1)) {
             continue;
         }
         for a in &scene.agents {

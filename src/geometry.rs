@@ -5,8 +5,8 @@
 //! so the rest of the crate speaks only [`Vec2`] and [`Shape`].
 
 use parry2d_f64::math::{Pose, Vector};
-use parry2d_f64::query::{PointQuery, Ray, RayCast};
-use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid};
+use parry2d_f64::query::{self, PointQuery, Ray, RayCast};
+use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, Segment};
 use serde::{Deserialize, Serialize};
 
 /// A point or vector in the plane (metres).
@@ -204,11 +204,15 @@ fn signed_area(vs: &[Vec2]) -> f64 {
 
 fn is_strictly_convex(vs: &[Vec2]) -> bool {
     let n = vs.len();
-    (0..n).all(|i| {
+    let mut turning = 0.0;
+    let all_left = (0..n).all(|i| {
         let (a, b, c) = (vs[i], vs[(i + 1) % n], vs[(i + 2) % n]);
-        let cross = (b - a).perp(&(c - b));
-        cross > 1e-12
-    })
+        let (e1, e2) = (b - a, c - b);
+        turning += e1.perp(&e2).atan2(e1.dot(&e2));
+        e1.perp(&e2) > 1e-12
+    });
+    // Left turns only, and once around: a star also turns left at every vertex.
+    all_left && (turning - std::f64::consts::TAU).abs() < 1e-6
 }
 
 /// A shape prepared for queries (parry form, built once).
@@ -271,12 +275,29 @@ impl Collider {
     pub fn signed_distance(&self, p: Vec2) -> f64 {
         let pt = v(p);
         let proj = match &self.kind {
-            ColliderKind::Ball(s) => s.project_point(&self.pose, pt, false),
+            // Exact, and defined at the centre (where a projection has no direction).
+            ColliderKind::Ball(s) => {
+                let c = self.pose.translation;
+                return Vec2::new(p.x - c.x, p.y - c.y).norm() - s.radius;
+            }
             ColliderKind::Cuboid(s) => s.project_point(&self.pose, pt, false),
             ColliderKind::Polygon(s) => s.project_point(&self.pose, pt, false),
         };
         let d = (proj.point - pt).length();
         if proj.is_inside { -d } else { d }
+    }
+
+    /// Distance from the segment `a`-`b` to the shape (0 when they touch).
+    pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
+        let seg = Segment::new(v(a), v(b));
+        let id = Pose::IDENTITY;
+        let d = match &self.kind {
+            ColliderKind::Ball(s) => query::distance(&id, &seg, &self.pose, s),
+            ColliderKind::Cuboid(s) => query::distance(&id, &seg, &self.pose, s),
+            ColliderKind::Polygon(s) => query::distance(&id, &seg, &self.pose, s),
+        };
+        // A failed query is treated as touching: never claim clearance we cannot show.
+        d.map(|d| d.distance).unwrap_or(0.0)
     }
 
     /// True when the segment from `a` to `b` touches the shape.

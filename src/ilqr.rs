@@ -9,6 +9,9 @@
 //! Knows nothing of games or agents. Allocates only in [`Workspace::new`]; the
 //! Jacobians' zero pattern is exploited (the stacked unicycles of a game are sparse).
 
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector};
 
 /// System dynamics `x_{t+1} = f(x_t, u_t)` with analytic Jacobians.

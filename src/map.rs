@@ -24,6 +24,10 @@ impl Obstacle {
     pub fn signed_distance(&self, p: Vec2) -> f64 {
         self.collider.signed_distance(p)
     }
+    /// Distance from the segment `a`-`b` to the obstacle (0 when they touch).
+    pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
+        self.collider.segment_distance(a, b)
+    }
     /// True when the segment `a`-`b` touches the obstacle.
     pub fn blocks_segment(&self, a: Vec2, b: Vec2) -> bool {
         self.collider.blocks_segment(a, b)
@@ -61,6 +65,17 @@ impl Map {
     /// Distance from `p` to the boundary's edge, positive inside (m).
     pub fn boundary_clearance(&self, p: Vec2) -> f64 {
         self.boundary.inner_clearance(p)
+    }
+
+    /// Smallest distance from any point of segment `a`-`b` to an obstacle or the boundary
+    /// edge (m; <= 0 when it touches one).
+    pub fn segment_clearance(&self, a: Vec2, b: Vec2) -> f64 {
+        // The distance to the boundary's edge is concave along a segment: least at an end.
+        let mut c = self.boundary_clearance(a).min(self.boundary_clearance(b));
+        for o in &self.obstacles {
+            c = c.min(o.segment_distance(a, b));
+        }
+        c
     }
 
     /// True when no obstacle touches the segment `a`-`b`.

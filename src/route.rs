@@ -8,7 +8,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::geometry::Vec2;
+use crate::geometry::{Aabb, Vec2};
 use crate::map::Map;
 
 /// Longest grid side (cells); coarser cells are used on larger maps.
@@ -21,11 +21,10 @@ fn clearance(map: &Map, p: Vec2) -> f64 {
     map.obstacle_distance(p).0.min(map.boundary_clearance(p))
 }
 
-/// True when every point of segment `a`-`b` keeps at least `c` from obstacles and boundary.
-pub fn segment_is_clear(map: &Map, a: Vec2, b: Vec2, c: f64, step: f64) -> bool {
-    let len = (b - a).norm();
-    let n = (len / step).ceil().max(1.0) as usize;
-    (0..=n).all(|k| clearance(map, a + (b - a) * (k as f64 / n as f64)) >= c)
+/// True when every point of segment `a`-`b` keeps at least `c` from obstacles and boundary
+/// (exact: segment-to-shape distances).
+pub fn segment_is_clear(map: &Map, a: Vec2, b: Vec2, c: f64) -> bool {
+    map.segment_clearance(a, b) >= c
 }
 
 #[derive(Copy, Clone, PartialEq)]
@@ -59,26 +58,51 @@ pub fn plan_route(
     clearance: f64,
     min_clearance: f64,
 ) -> Vec<Vec2> {
-    let b = map.boundary;
-    let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
-    if segment_is_clear(map, start, goal, min_clearance, cell * 0.5) {
+    if segment_is_clear(map, start, goal, min_clearance) {
         return vec![goal];
     }
-    let mut c = clearance;
-    loop {
-        if let Some(path) = grid_route(map, start, goal, c, cell) {
-            return path;
+    // First a grid over the neighbourhood of start and goal (fine cells even on huge
+    // maps), then over the whole map.
+    let b = map.boundary;
+    let span = (goal - start).norm();
+    let pad = (0.5 * span).max(5.0);
+    let local = Aabb {
+        min: [
+            (start.x.min(goal.x) - pad).max(b.min[0]),
+            (start.y.min(goal.y) - pad).max(b.min[1]),
+        ],
+        max: [
+            (start.x.max(goal.x) + pad).min(b.max[0]),
+            (start.y.max(goal.y) + pad).min(b.max[1]),
+        ],
+    };
+    for domain in [local, b] {
+        let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
+        let mut c = clearance;
+        loop {
+            if let Some(path) = grid_route(map, &domain, start, goal, c, cell) {
+                return path;
+            }
+            if c <= min_clearance {
+                break;
+            }
+            c = (c - 0.5 * (clearance - min_clearance).max(0.05)).max(min_clearance);
         }
-        if c <= min_clearance {
+        if domain == b {
             break;
         }
-        c = (c - 0.5 * (clearance - min_clearance).max(0.05)).max(min_clearance);
     }
     vec![goal]
 }
 
-fn grid_route(map: &Map, start: Vec2, goal: Vec2, c: f64, cell: f64) -> Option<Vec<Vec2>> {
-    let b = map.boundary;
+fn grid_route(
+    map: &Map,
+    b: &Aabb,
+    start: Vec2,
+    goal: Vec2,
+    c: f64,
+    cell: f64,
+) -> Option<Vec<Vec2>> {
     let nx = (b.width() / cell).ceil() as usize;
     let ny = (b.height() / cell).ceil() as usize;
     let center = |i: usize| {
@@ -95,7 +119,11 @@ fn grid_route(map: &Map, start: Vec2, goal: Vec2, c: f64, cell: f64) -> Option<V
     let free: Vec<bool> = (0..nx * ny)
         .map(|i| clearance(map, center(i)) >= c)
         .collect();
+    let coarse = cell > 0.5 * c;
     let (s, g) = (index(start), index(goal));
+    if s == g {
+        return Some(vec![goal]);
+    }
     // The start and goal cells may sit closer to a wall than `c`: connect them anyway.
     let passable = |i: usize| free[i] || i == s || i == g;
     let h = |i: usize| {
@@ -146,6 +174,17 @@ fn grid_route(map: &Map, start: Vec2, goal: Vec2, c: f64, cell: f64) -> Option<V
                     continue;
                 }
             }
+            // On coarse grids a thin wall can sit between two free cell centres.
+            if coarse
+                && !segment_is_clear(
+                    map,
+                    center(u),
+                    center(v),
+                    c.min(clearance_at(map, center(u), center(v))),
+                )
+            {
+                continue;
+            }
             let step = if dx != 0 && dy != 0 {
                 std::f64::consts::SQRT_2
             } else {
@@ -175,9 +214,8 @@ fn grid_route(map: &Map, start: Vec2, goal: Vec2, c: f64, cell: f64) -> Option<V
     pts[0] = start;
     *pts.last_mut()? = goal;
     // String pulling: from each kept point jump to the farthest point still in clear view.
-    let check = |a: Vec2, bpt: Vec2| {
-        segment_is_clear(map, a, bpt, c.min(clearance_at(map, a, bpt)), cell * 0.5)
-    };
+    let check =
+        |a: Vec2, bpt: Vec2| segment_is_clear(map, a, bpt, c.min(clearance_at(map, a, bpt)));
     let mut out = Vec::new();
     let mut k = 0;
     while k + 1 < pts.len() {
@@ -253,10 +291,7 @@ mod tests {
         let mut prev = start;
         let mut len = 0.0;
         for &p in &r {
-            assert!(
-                segment_is_clear(&m, prev, p, 0.35, 0.01),
-                "{prev:?} -> {p:?}"
-            );
+            assert!(segment_is_clear(&m, prev, p, 0.35), "{prev:?} -> {p:?}");
             len += (p - prev).norm();
             prev = p;
         }

@@ -275,8 +275,8 @@ impl Simulation {
             contacts: BTreeSet::new(),
             end: None,
         };
-        sim.check_goals();
         sim.check_collisions();
+        sim.check_goals();
         sim.check_end(false);
         Ok(sim)
     }
@@ -435,10 +435,11 @@ impl Simulation {
                         message: Some(e.0),
                     });
                     let brake = spec.dynamics.brake(&state, &spec.limits, dt);
-                    // Braking within limits from a finite state cannot fail.
-                    spec.dynamics
-                        .step(&state, &brake, &spec.limits, dt)
-                        .unwrap_or(state)
+                    match spec.dynamics.step(&state, &brake, &spec.limits, dt) {
+                        Ok(s) if s.is_finite() => s,
+                        // Cannot brake sensibly (absurd dt or limits): stand still.
+                        _ => State { v: 0.0, ..state },
+                    }
                 }
             };
             self.metrics[i].path_length += (next.position() - state.position()).norm();
@@ -446,8 +447,10 @@ impl Simulation {
         }
         self.world.step += 1;
 
-        self.check_goals();
+        // Collisions first: an agent that arrives by crashing still crashed, even when
+        // arriving removes it.
         self.check_collisions();
+        self.check_goals();
         self.check_end(planner_failed);
         true
     }
@@ -505,8 +508,7 @@ impl Simulation {
                 continue;
             }
             let (pi, ri) = (w.states[i].position(), w.agents[i].radius);
-            let track =
-                w.status[i] == AgentStatus::Active || self.metrics[i].reached_step == Some(step);
+            let track = w.status[i] == AgentStatus::Active;
             // Agents (each pair once, from its lower index).
             grid.for_each_within(pi, ri + max_r + CLEARANCE_SEARCH, |j, d| {
                 if j == i {

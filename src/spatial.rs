@@ -50,9 +50,10 @@ impl SpatialGrid {
     pub fn for_each_within(&self, center: Vec2, radius: f64, mut f: impl FnMut(usize, f64)) {
         let (x0, y0) = Self::key(self.cell, center - Vec2::new(radius, radius));
         let (x1, y1) = Self::key(self.cell, center + Vec2::new(radius, radius));
-        // A huge radius would mean scanning a huge range of empty cells: scan all points.
-        let span = (x1 - x0 + 1).saturating_mul(y1 - y0 + 1);
-        if span > self.entries.len() as i64 * 4 + 16 {
+        // A huge (or non-finite) radius would mean scanning a huge range of empty cells:
+        // scan all points instead. i128 keeps the span exact for any cell keys.
+        let span = (x1 as i128 - x0 as i128 + 1).saturating_mul(y1 as i128 - y0 as i128 + 1);
+        if !radius.is_finite() || span > self.entries.len() as i128 * 4 + 16 {
             for &(_, _, i) in &self.entries {
                 let d = (self.points[i] - center).norm();
                 if d <= radius {

@@ -11,6 +11,9 @@
 //! tangential eigenvalue (exact eigenvalue clipping of that 4x4 block), obstacles by
 //! Gauss-Newton (which equals eigenvalue clipping for discs and boxes).
 
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::geometry::{Shape, Vec2, wrap_angle};

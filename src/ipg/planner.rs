@@ -7,6 +7,9 @@
 //! adaptive safety distance, conservative assumption, deadlock resolution (raising the
 //! safety distance, or aggressive goal estimation), parameter randomisation.
 
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use std::collections::BTreeMap;
 
 use rand::{Rng, SeedableRng};
@@ -390,6 +393,9 @@ impl PlannerConfig for IpgConfig {
     }
 }
 
+/// (step, ego position, neighbour positions): one entry of the deadlock window.
+type Snapshot = (u64, Vec2, Vec<(AgentId, Vec2)>);
+
 /// The `ipg` planner of one agent.
 pub struct IpgPlanner {
     cfg: IpgConfig,
@@ -402,7 +408,7 @@ pub struct IpgPlanner {
     /// Workspace of single-agent solves.
     single: Option<Workspace>,
     /// (step, ego position, neighbour positions) over the deadlock window.
-    history: Vec<(u64, Vec2, Vec<(AgentId, Vec2)>)>,
+    history: Vec<Snapshot>,
     /// Step until which the raised safety distance holds.
     raised_until: Option<u64>,
     /// Agents assumed to yield (aggressive planning): id -> step since.

@@ -30,7 +30,9 @@ impl AtomicFile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
-        let tmp = target.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = target.with_file_name(format!(".{name}.{}.{k}.tmp", std::process::id()));
         let f = File::create(&tmp)?;
         Ok(Self {
             target: target.to_path_buf(),
@@ -107,11 +109,12 @@ impl TrajectoryRecorder {
         let w = sim.world();
         let t = sim.time();
         for (i, a) in w.agents.iter().enumerate() {
-            if !w.status[i].is_present() && !self.just_removed(sim, i) {
-                continue;
-            }
             let s = w.states[i];
-            self.paths[i].push((w.step, s.x, s.y));
+            // Removed agents keep their rows (last position, status `removed`) but leave
+            // the picture.
+            if w.status[i].is_present() || self.just_removed(sim, i) {
+                self.paths[i].push((w.step, s.x, s.y));
+            }
             if let Some(f) = &mut self.csv {
                 let vel = s.velocity();
                 let status = serde_json::to_value(w.status[i])

@@ -108,6 +108,9 @@ impl Blind {
             } else {
                 vec![goal]
             };
+            if self.route.is_empty() {
+                self.route.push(goal);
+            }
             self.next = 0;
         }
         // Switch to the next waypoint once close to the current one.

@@ -306,7 +306,7 @@ impl Scene {
     /// too when no such file exists.
     pub fn load(path_or_name: &str) -> Result<Scene, SceneError> {
         let path = Path::new(path_or_name);
-        if !path.exists() {
+        if !path.is_file() {
             let stem = path_or_name.strip_suffix(".yaml").unwrap_or(path_or_name);
             if let Some(text) = builtin::scenario(stem) {
                 return Self::from_yaml(text, &format!("builtin:{stem}"), None);
@@ -319,7 +319,7 @@ impl Scene {
             path: String::new(),
             message: format!(
                 "cannot read the scene file: {e}{}",
-                if path.exists() {
+                if path.is_file() {
                     String::new()
                 } else {
                     format!(
@@ -406,7 +406,8 @@ struct Resolver<'a> {
     origin: &'a str,
     spans: &'a SpanTree,
     dir: Option<&'a Path>,
-    profiles: BTreeMap<String, (Profile, String)>,
+    /// Loaded profiles: (profile, its file, its span tree).
+    profiles: BTreeMap<String, (Profile, String, SpanTree)>,
 }
 
 impl Resolver<'_> {
@@ -435,12 +436,24 @@ impl Resolver<'_> {
     }
 
     fn resolve(mut self, file: SceneFile) -> Result<Scene, SceneError> {
+        // The name becomes the default output folder: one plain path component.
+        let n = &file.name;
+        if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\', '\0']) {
+            return Err(self.err(
+                "name",
+                format!("`{n}` must be a non-empty name without path separators"),
+            ));
+        }
         self.positive("dt", file.dt)?;
         if file.max_steps == 0 {
             return Err(self.err("max_steps", "must be at least 1"));
         }
         let b = file.boundary;
-        if !(b.min[0] < b.max[0] && b.min[1] < b.max[1]) {
+        if !(b.min[0] < b.max[0]
+            && b.min[1] < b.max[1]
+            && b.width().is_finite()
+            && b.height().is_finite())
+        {
             return Err(self.err(
                 "boundary",
                 format!(
@@ -540,12 +553,14 @@ impl Resolver<'_> {
             }) {
                 // The planner came from a profile: point at the profile.
                 Some(profile) => {
-                    let (_, src) = &self.profiles[profile];
+                    let (_, src, spans) = &self.profiles[profile];
+                    let path = format!("planner.{field}");
+                    let loc = spans.locate(&path);
                     SceneError {
                         file: src.clone(),
-                        line: None,
-                        column: None,
-                        path: format!("planner.{field}"),
+                        line: loc.map(|l| l.0),
+                        column: loc.map(|l| l.1),
+                        path,
                         message: format!("{} (used by agents[{i}])", e.message),
                     }
                 }
@@ -660,14 +675,19 @@ impl Resolver<'_> {
                 State::new(p0.x, p0.y, heading, s.speed.unwrap_or(0.0))
             }
         };
-        if start.v > limits.v_max + 1e-9
-            || (dynamics == Dynamics::Unicycle && start.v < limits.v_min - 1e-9)
-        {
+        // Holonomic agents have no reverse gear: their speed is a magnitude.
+        let v_low = match dynamics {
+            Dynamics::Unicycle => limits.v_min,
+            Dynamics::Holonomic => 0.0,
+        };
+        if start.v > limits.v_max + 1e-9 || start.v < v_low - 1e-9 {
             return Err(self.err(
                 at("start"),
                 format!(
-                    "initial speed {} is outside [v_min, v_max] = [{}, {}]",
-                    start.v, limits.v_min, limits.v_max
+                    "initial speed {} is outside [{v_low}, {}] allowed for this {} agent",
+                    start.v,
+                    limits.v_max,
+                    dynamics.name()
                 ),
             ));
         }
@@ -722,7 +742,7 @@ impl Resolver<'_> {
 
     /// Finds, parses and checks a profile (cached per scene).
     fn profile(&mut self, path: &str, name: &str) -> Result<Profile, SceneError> {
-        if let Some((p, _)) = self.profiles.get(name) {
+        if let Some((p, _, _)) = self.profiles.get(name) {
             return Ok(p.clone());
         }
         let (text, src) = self.find_profile(name).ok_or_else(|| {
@@ -769,7 +789,8 @@ impl Resolver<'_> {
         if let Err((field, e)) = l.validate() {
             return Err(perr(&format!("limits.{field}"), e.to_string()));
         }
-        self.profiles.insert(name.to_string(), (p.clone(), src));
+        self.profiles
+            .insert(name.to_string(), (p.clone(), src, parsed.spans));
         Ok(p)
     }
 
