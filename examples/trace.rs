@@ -1,12 +1,13 @@
 //! Prints every agent's plan diagnostics each N steps: a window into what planners think.
 //!
-//! `cargo run --release --example trace -- SCENE [EVERY]`
+//! `cargo run --release --example trace -- SCENE [EVERY] [SEED]`
 
 use ipgsim::{AgentId, app};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let scene = app::load_scene(args.first().map(String::as_str), None, None).unwrap_or_else(|e| {
+    let seed = args.get(2).and_then(|s| s.parse().ok());
+    let scene = app::load_scene(args.first().map(String::as_str), seed, None).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2)
     });

@@ -17,6 +17,7 @@ dt: 0.1
 max_steps: 400
 seed: 0
 on_collision: stop
+on_goal: remove
 boundary: {min: [-6.0, -6.0], max: [6.0, 6.0]}
 obstacles:
   - {shape: rectangle, name: block_nw, center: [-3.3, 3.3], size: [5.4, 5.4]}

@@ -13,7 +13,7 @@
 name: ipg_hallway
 description: two IPG agents head-on in the standard hallway; one must back out and yield
 dt: 0.1                 # s
-max_steps: 400
+max_steps: 600
 seed: 0
 on_collision: stop
 boundary: {min: [-7.0, -2.5], max: [7.0, 2.5]}

@@ -1,8 +1,9 @@
 # T-intersection, standard: a 12 m main corridor (1.2 m wide, along y = 0) with a
 # 5.4 m stem (1.2 m wide) going north from its middle. Corridors fit one agent
-# (radius 0.35 m). One agent comes down the stem heading west, the other comes
-# from the west heading up the stem: they share the west arm and the stem, so
-# one has to back out of the way (the paper's Fig. 2).
+# (radius 0.35 m). One agent comes down the stem and turns west; the other walks
+# the main corridor from east to west and reaches the junction at the same time:
+# one of them has to wait or step back (the paper's Fig. 2). Agents leave the
+# scene at their goals (on_goal: remove), so the second can use the same exit.
 #
 #   y = 6   +----------------+  +----------------+
 #           |################|  |################|
@@ -17,6 +18,7 @@ dt: 0.1
 max_steps: 400
 seed: 0
 on_collision: stop
+on_goal: remove
 boundary: {min: [-6.0, -0.6], max: [6.0, 6.0]}
 obstacles:
   - {shape: rectangle, name: block_west, center: [-3.3, 3.3], size: [5.4, 5.4]}
@@ -30,7 +32,7 @@ agents:
     profile: blind
     start: {position: [0.0, 5.0]}
     goal: {position: [-5.0, 0.0]}
-  - name: up
+  - name: westward
     profile: blind
-    start: {position: [-5.0, 0.0]}
-    goal: {position: [0.0, 5.0]}
+    start: {position: [5.0, 0.0]}
+    goal: {position: [-5.4, 0.0]}

@@ -19,6 +19,14 @@ pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
     "u_turn",
     "u_turn_wide",
     "ipg_hallway",
+    "ipg_hallway_three",
+    "ipg_hallway_wide",
+    "ipg_t_intersection",
+    "ipg_t_intersection_wide",
+    "ipg_intersection",
+    "ipg_intersection_wide",
+    "ipg_u_turn",
+    "ipg_u_turn_wide",
 );
 
 /// Built-in agent profiles: (name, YAML).

@@ -17,7 +17,7 @@ const MAX_CELLS_PER_SIDE: f64 = 400.0;
 const MIN_CELL: f64 = 0.05;
 
 /// Smallest distance from `p` to any obstacle or the boundary edge (m).
-fn clearance(map: &Map, p: Vec2) -> f64 {
+pub fn clearance(map: &Map, p: Vec2) -> f64 {
     map.obstacle_distance(p).0.min(map.boundary_clearance(p))
 }
 
@@ -299,3 +299,179 @@ mod tests {
         assert!(len < 10.5, "route length {len}");
     }
 }
+
+/// Path length to one goal from every cell of a grid (Dijkstra over cells that keep a
+/// clearance), for steering toward goals hidden behind walls.
+#[derive(Debug, Clone)]
+pub struct CostToGo {
+    domain: Aabb,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    dist: Vec<f64>,
+    goal: Vec2,
+}
+
+impl CostToGo {
+    /// Builds the field of `goal` over the whole map, through cells at least `clearance`
+    /// from obstacles and the boundary.
+    pub fn build(map: &Map, goal: Vec2, clearance: f64) -> Self {
+        let b = map.boundary;
+        let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
+        let nx = (b.width() / cell).ceil().max(1.0) as usize;
+        let ny = (b.height() / cell).ceil().max(1.0) as usize;
+        let mut f = Self {
+            domain: b,
+            cell,
+            nx,
+            ny,
+            dist: vec![f64::INFINITY; nx * ny],
+            goal,
+        };
+        let free: Vec<bool> = (0..nx * ny)
+            .map(|i| self::clearance(map, f.center(i)) >= clearance)
+            .collect();
+        let g = f.index(goal);
+        f.dist[g] = (f.center(g) - goal).norm();
+        let mut heap = BinaryHeap::new();
+        heap.push(Open {
+            f: f.dist[g],
+            g: 0.0,
+            cell: g,
+        });
+        while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
+            if du > f.dist[u] {
+                continue;
+            }
+            let (ux, uy) = ((u % nx) as isize, (u / nx) as isize);
+            for (dx, dy) in NEIGHBOURS {
+                let (vx, vy) = (ux + dx, uy + dy);
+                if vx < 0 || vy < 0 || vx >= nx as isize || vy >= ny as isize {
+                    continue;
+                }
+                let v = vy as usize * nx + vx as usize;
+                if !free[v] {
+                    continue;
+                }
+                if dx != 0 && dy != 0 {
+                    let a = uy as usize * nx + vx as usize;
+                    let bb = vy as usize * nx + ux as usize;
+                    if !free[a] || !free[bb] {
+                        continue;
+                    }
+                }
+                let step = if dx != 0 && dy != 0 {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                } * cell;
+                let nd = du + step;
+                if nd < f.dist[v] {
+                    f.dist[v] = nd;
+                    heap.push(Open {
+                        f: nd,
+                        g: 0.0,
+                        cell: v,
+                    });
+                }
+            }
+        }
+        f
+    }
+
+    pub fn goal(&self) -> Vec2 {
+        self.goal
+    }
+
+    fn center(&self, i: usize) -> Vec2 {
+        Vec2::new(
+            self.domain.min[0] + ((i % self.nx) as f64 + 0.5) * self.cell,
+            self.domain.min[1] + ((i / self.nx) as f64 + 0.5) * self.cell,
+        )
+    }
+
+    fn index(&self, p: Vec2) -> usize {
+        let ix = (((p.x - self.domain.min[0]) / self.cell).floor() as isize)
+            .clamp(0, self.nx as isize - 1);
+        let iy = (((p.y - self.domain.min[1]) / self.cell).floor() as isize)
+            .clamp(0, self.ny as isize - 1);
+        iy as usize * self.nx + ix as usize
+    }
+
+    /// A stand-in goal for an agent at `p`: the goal itself when in clear view, else a
+    /// point in the direction of the farthest route point in view, as far away as the
+    /// route is long (so a quadratic goal cost pulls as hard as toward the real goal).
+    pub fn steer(&self, map: &Map, p: Vec2, min_clearance: f64) -> Vec2 {
+        if segment_is_clear(map, p, self.goal, min_clearance) {
+            return self.goal;
+        }
+        // Start from the best reachable cell around p (p may sit closer to a wall).
+        let mut u = self.index(p);
+        if !self.dist[u].is_finite() {
+            let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
+            let mut best = (f64::INFINITY, u);
+            for dy in -3..=3 {
+                for dx in -3..=3 {
+                    let (x, y) = (ux + dx, uy + dy);
+                    if x >= 0 && y >= 0 && x < self.nx as isize && y < self.ny as isize {
+                        let v = y as usize * self.nx + x as usize;
+                        let d = self.dist[v] + (self.center(v) - p).norm();
+                        if d < best.0 {
+                            best = (d, v);
+                        }
+                    }
+                }
+            }
+            if !best.0.is_finite() {
+                return self.goal; // unreachable: fall back to the straight pull
+            }
+            u = best.1;
+        }
+        let remaining = self.dist[u] + (self.center(u) - p).norm();
+        // The route down the field (up to 8 m ahead), then the farthest of its points in
+        // view, checked every few cells.
+        let mut path = vec![u];
+        let max_cells = (8.0 / self.cell).ceil() as usize;
+        while path.len() < max_cells {
+            let u = *path.last().unwrap_or(&u);
+            let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
+            let mut next = u;
+            for (dx, dy) in NEIGHBOURS {
+                let (x, y) = (ux + dx, uy + dy);
+                if x >= 0 && y >= 0 && x < self.nx as isize && y < self.ny as isize {
+                    let v = y as usize * self.nx + x as usize;
+                    if self.dist[v] < self.dist[next] {
+                        next = v;
+                    }
+                }
+            }
+            if next == u {
+                break;
+            }
+            path.push(next);
+        }
+        let mut seen = self.center(path[0]);
+        for &v in path.iter().step_by(4).skip(1) {
+            if !segment_is_clear(map, p, self.center(v), min_clearance) {
+                break;
+            }
+            seen = self.center(v);
+        }
+        let dir = seen - p;
+        if dir.norm() < 1e-9 {
+            return self.goal;
+        }
+        p + dir * (remaining / dir.norm())
+    }
+}
+
+const NEIGHBOURS: [(isize, isize); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];

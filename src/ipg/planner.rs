@@ -24,8 +24,10 @@ use crate::dynamics::{Control, Dynamics as Model, Limits, State};
 use crate::geometry::{Shape, Vec2};
 use crate::ilqr::{self, Settings, Status, Workspace};
 use crate::planner::{
-    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError, Prediction,
+    BlindConfig, BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig,
+    PlannerError, Prediction,
 };
+use crate::route::CostToGo;
 
 fn d_horizon() -> usize {
     20
@@ -121,6 +123,27 @@ pub struct IpgConfig {
     /// from the start. Default false.
     #[serde(default)]
     pub aggressive: bool,
+    /// Within this distance of its goal (m), with nobody moving within `safety_distance`,
+    /// the agent docks with a tracking law instead of planning: the paper's weak goal
+    /// weights make the last metre not worth a turn. 0 switches docking off. Default 1.0.
+    #[serde(default = "d_arrival")]
+    pub arrival_distance: f64,
+    /// With nobody to play with, follow the route to the goal with the `blind` tracking
+    /// law (true) or still solve the single-agent problem (false). Default true.
+    #[serde(default = "yes")]
+    pub track_when_alone: bool,
+    /// Pull every player toward its goal along the shortest route around obstacles
+    /// (toward the farthest route point in view) instead of the straight line, which
+    /// in T-junctions and U-turns leads into walls. Not in the paper. Default true.
+    #[serde(default = "yes")]
+    pub route_guidance: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+fn d_arrival() -> f64 {
+    1.0
 }
 
 /// Several initialisations solved in parallel; the cheapest collision-free plan wins.
@@ -139,6 +162,11 @@ pub struct MultipleSolutions {
     pub std: [f64; 2],
     /// Also start from every agent's single-agent solution. Default true.
     pub single_agent: bool,
+    /// At standstill, also start from the ego turning toward its goal and driving there
+    /// (a tracking law rolled out): iLQR cannot find a turn from standstill by itself, since
+    /// at v = 0 the heading does not move the position to first order. Not in the paper.
+    /// Default true.
+    pub goal_directed: bool,
 }
 
 impl Default for MultipleSolutions {
@@ -149,6 +177,7 @@ impl Default for MultipleSolutions {
             bias: [0.8, 0.8],
             std: [0.3, 0.3],
             single_agent: true,
+            goal_directed: true,
         }
     }
 }
@@ -159,7 +188,8 @@ impl Default for MultipleSolutions {
 pub struct AdaptiveSafety {
     /// Default true.
     pub enabled: bool,
-    /// d_safe when the slowest agent stands still (m). Default: sum of radii + 0.5.
+    /// d_safe when the slowest agent stands still (m). Default: 0.75 of the agent's
+    /// d_safe, but at least the sum of radii + 0.2.
     pub min_distance: Option<f64>,
     /// At or above this slowest speed d_safe is the full `safety_distance` (m/s). Default 0.6.
     pub full_speed: f64,
@@ -311,6 +341,7 @@ impl IpgConfig {
         nonneg("obstacle_weight", self.obstacle_weight)?;
         nonneg("obstacle_margin", self.obstacle_margin)?;
         nonneg("bounds_weight", self.bounds_weight)?;
+        nonneg("arrival_distance", self.arrival_distance)?;
         self.solver
             .validate()
             .map_err(|(f, m)| err(&format!("solver.{f}"), m))?;
@@ -389,6 +420,9 @@ impl PlannerConfig for IpgConfig {
             history: Vec::new(),
             raised_until: None,
             yielding: BTreeMap::new(),
+            fields: BTreeMap::new(),
+            solo: BlindConfig::default().build(ctx)?,
+            was_alone: false,
         }))
     }
 }
@@ -413,6 +447,11 @@ pub struct IpgPlanner {
     raised_until: Option<u64>,
     /// Agents assumed to yield (aggressive planning): id -> step since.
     yielding: BTreeMap<AgentId, u64>,
+    /// Route fields of the goals seen so far, by goal coordinates.
+    fields: BTreeMap<(u64, u64), CostToGo>,
+    /// The route follower used while nobody is around.
+    solo: Box<dyn Planner>,
+    was_alone: bool,
 }
 
 impl IpgPlanner {
@@ -421,7 +460,41 @@ impl IpgPlanner {
         &self.cfg
     }
 
-    fn game(&self, obs: &Observation<'_>, neighbours: &[usize]) -> (Game, f64) {
+    /// Where each player (ego first, then `neighbours`) is pulled: its (estimated) goal,
+    /// or with route guidance a stand-in goal along its route.
+    fn goals(&mut self, obs: &Observation<'_>, neighbours: &[usize]) -> Vec<Vec2> {
+        let mut players = vec![(obs.ego.state.position(), obs.ego.goal.position())];
+        for &k in neighbours {
+            let o = &obs.others[k];
+            let goal = if self.cfg.aggressive || self.yielding.contains_key(&o.id) {
+                o.state.position()
+            } else {
+                o.goal_estimate.position()
+            };
+            players.push((o.state.position(), goal));
+        }
+        if !self.cfg.route_guidance {
+            return players.into_iter().map(|(_, g)| g).collect();
+        }
+        let clearance = self.radius + self.cfg.obstacle_margin;
+        players
+            .into_iter()
+            .map(|(p, g)| {
+                if (p - g).norm() < 0.5
+                    || crate::route::segment_is_clear(obs.map, p, g, self.radius)
+                {
+                    return g;
+                }
+                let field = self
+                    .fields
+                    .entry((g.x.to_bits(), g.y.to_bits()))
+                    .or_insert_with(|| CostToGo::build(obs.map, g, clearance));
+                field.steer(obs.map, p, self.radius)
+            })
+            .collect()
+    }
+
+    fn game(&self, obs: &Observation<'_>, neighbours: &[usize], goals: &[Vec2]) -> (Game, f64) {
         let cfg = &self.cfg;
         let ego = &obs.ego;
         let qf = cfg.terminal_weights.unwrap_or(cfg.goal_weights);
@@ -435,23 +508,17 @@ impl IpgPlanner {
             |s: State, g: Vec2, heading: Option<f64>| [g.x, g.y, heading.unwrap_or(s.theta), 0.0];
         let mut agents = vec![GameAgent {
             x0: to4(ego.state),
-            goal: goal_state(ego.state, ego.goal.position(), ego.goal.heading),
+            goal: goal_state(ego.state, goals[0], ego.goal.heading),
             q: cfg.goal_weights,
             r: cfg.input_weights,
             qf,
             bounds: ego_bounds,
         }];
-        let aggressive = cfg.aggressive;
-        for &k in neighbours {
+        for (n, &k) in neighbours.iter().enumerate() {
             let o = &obs.others[k];
-            let goal = if aggressive || self.yielding.contains_key(&o.id) {
-                o.state.position()
-            } else {
-                o.goal_estimate.position()
-            };
             agents.push(GameAgent {
                 x0: to4(o.state),
-                goal: goal_state(o.state, goal, o.goal_estimate.heading),
+                goal: goal_state(o.state, goals[n + 1], o.goal_estimate.heading),
                 q: cfg.goal_weights,
                 r: cfg.input_weights,
                 qf,
@@ -473,10 +540,12 @@ impl IpgPlanner {
                 .iter()
                 .map(|&k| obs.others[k].radius)
                 .fold(0.0f64, f64::max);
+            // The default floor scales with the agent's own d_safe, so that agents that
+            // differ in caution still differ when traffic is slow.
             let floor = cfg
                 .adaptive_safety
                 .min_distance
-                .unwrap_or(self.radius + r_max + 0.5)
+                .unwrap_or((0.75 * d_safe).max(self.radius + r_max + 0.2))
                 .min(d_safe);
             let s = (slowest / cfg.adaptive_safety.full_speed).clamp(0.0, 1.0);
             d_safe = floor + (d_safe - floor) * s;
@@ -522,6 +591,39 @@ impl IpgPlanner {
             bounds_weight: cfg.bounds_weight,
         };
         (game, d_safe)
+    }
+
+    /// Near the goal with nobody moving close by: drive onto it with a tracking law.
+    fn dock(&mut self, obs: &Observation<'_>) -> Option<Plan> {
+        let ego = &obs.ego;
+        let to_goal = ego.goal.position() - ego.state.position();
+        let dist = to_goal.norm();
+        if dist > self.cfg.arrival_distance {
+            return None;
+        }
+        let crowded = obs.others.iter().any(|o| {
+            !o.is_static
+                && (o.state.position() - ego.state.position()).norm() < self.cfg.safety_distance
+        });
+        if crowded {
+            return None;
+        }
+        let s = ego.state;
+        let (heading, v) = if dist <= 0.5 * ego.goal.tolerance {
+            (ego.goal.heading.unwrap_or(s.theta), 0.0)
+        } else {
+            let h = to_goal.y.atan2(to_goal.x);
+            let err = crate::geometry::wrap_angle(h - s.theta);
+            (
+                h,
+                crate::planner::approach_speed(ego.limits.v_max, dist, err, ego.limits.a_max),
+            )
+        };
+        let (a, w) = crate::planner::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
+        self.previous.clear();
+        let mut plan = Plan::control(Control::Unicycle { a, w }).with_status("arrival");
+        plan.diagnostics = vec![("distance_to_goal".into(), dist)];
+        Some(plan)
     }
 
     /// Watches progress and starts a resolution when ego and neighbours are stuck.
@@ -591,7 +693,12 @@ impl IpgPlanner {
     }
 
     /// Initial control sequences (flattened, `T x 2N`) to solve from.
-    fn initialisations(&mut self, game: &Game, ids: &[AgentId]) -> Vec<(&'static str, Vec<f64>)> {
+    fn initialisations(
+        &mut self,
+        game: &Game,
+        ids: &[AgentId],
+        limits: &Limits,
+    ) -> Vec<(&'static str, Vec<f64>)> {
         let n = game.n();
         let t_len = self.cfg.horizon;
         let nu = 2 * n;
@@ -644,6 +751,11 @@ impl IpgPlanner {
         if m.single_agent {
             inits.push(("single_agent", self.single_agent_solutions(game)));
         }
+        // Only from (near) standstill, where iLQR cannot find a turn by itself; in motion
+        // it would mostly add plans that count on others to clear the way.
+        if m.goal_directed && game.agents[0].x0[3].abs() < 0.1 {
+            inits.push(("goal_directed", goal_directed(game, limits, t_len)));
+        }
         inits
     }
 
@@ -670,6 +782,41 @@ impl IpgPlanner {
         }
         out
     }
+}
+
+/// Controls that turn the ego (agent 0) toward its goal and drive there, others idle.
+fn goal_directed(game: &Game, limits: &Limits, t_len: usize) -> Vec<f64> {
+    let n = game.n();
+    let a0 = &game.agents[0];
+    let mut s = State::new(a0.x0[0], a0.x0[1], a0.x0[2], a0.x0[3]);
+    let goal = Vec2::new(a0.goal[0], a0.goal[1]);
+    let mut u = vec![0.0; t_len * 2 * n];
+    for t in 0..t_len {
+        let d = goal - s.position();
+        let heading = d.y.atan2(d.x);
+        let err = crate::geometry::wrap_angle(heading - s.theta);
+        let v = crate::planner::approach_speed(limits.v_max, d.norm(), err, limits.a_max);
+        let (a, w) = crate::planner::track(&s, heading, v, 3.0, limits, game.dt);
+        u[t * 2 * n] = a;
+        u[t * 2 * n + 1] = w;
+        s = Model::Unicycle
+            .step(&s, &Control::Unicycle { a, w }, limits, game.dt)
+            .unwrap_or(s);
+    }
+    u
+}
+
+/// Direction of the ego's first route leg (or of its goal when route guidance is off).
+fn goals_direction(obs: &Observation<'_>, routed: bool) -> Option<Vec2> {
+    let p = obs.ego.state.position();
+    let g = obs.ego.goal.position();
+    let target = if routed {
+        let r = obs.ego.radius;
+        *crate::route::plan_route(obs.map, p, g, r + 0.1, r).first()?
+    } else {
+        g
+    };
+    Some(target - p)
 }
 
 fn to4(s: State) -> [f64; 4] {
@@ -721,7 +868,28 @@ impl Planner for IpgPlanner {
             .take(self.cfg.neighbours)
             .collect();
         let deadlock = self.update_deadlock(obs, &neighbours);
-        let (game, d_safe) = self.game(obs, &neighbours);
+        if let Some(plan) = self.dock(obs) {
+            return Ok(plan);
+        }
+        // Hand over to the route follower only when it can take over smoothly: slow, or
+        // already heading the way it would go (it brakes hard otherwise, and momentum
+        // from the last interaction could carry the agent into a wall).
+        let smooth = || {
+            let s = obs.ego.state;
+            let to = goals_direction(obs, self.cfg.route_guidance).unwrap_or(Vec2::zeros());
+            s.v.abs() < 0.3 || crate::geometry::wrap_angle(to.y.atan2(to.x) - s.theta).abs() < 0.5
+        };
+        if neighbours.is_empty() && self.cfg.track_when_alone && (self.was_alone || smooth()) {
+            if !self.was_alone {
+                self.solo.reset(); // re-plan the route from where the interaction left us
+                self.was_alone = true;
+            }
+            self.previous.clear();
+            return self.solo.plan(obs).map(|p| p.with_status("alone"));
+        }
+        self.was_alone = false;
+        let goals = self.goals(obs, &neighbours);
+        let (game, d_safe) = self.game(obs, &neighbours, &goals);
         let ids: Vec<AgentId> = std::iter::once(obs.ego.id)
             .chain(neighbours.iter().map(|&k| obs.others[k].id))
             .collect();
@@ -729,7 +897,7 @@ impl Planner for IpgPlanner {
             .chain(neighbours.iter().map(|&k| obs.others[k].radius))
             .collect();
         let (nx, nu, t_len) = (4 * game.n(), 2 * game.n(), self.cfg.horizon);
-        let inits = self.initialisations(&game, &ids);
+        let inits = self.initialisations(&game, &ids, &obs.ego.limits);
         if self.workspaces.len() < inits.len() || !self.workspaces[0].fits(nx, nu, t_len) {
             self.workspaces = (0..inits.len())
                 .map(|_| Workspace::new(nx, nu, t_len))

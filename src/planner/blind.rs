@@ -84,6 +84,30 @@ impl PlannerConfig for BlindConfig {
     }
 }
 
+/// Unicycle tracking law: turn toward `heading` with gain `heading_gain` (1/s) and
+/// reach speed `v_des`, within the limits. Returns `(a, w)`.
+pub(crate) fn track(
+    s: &crate::dynamics::State,
+    heading: f64,
+    v_des: f64,
+    heading_gain: f64,
+    l: &crate::dynamics::Limits,
+    dt: f64,
+) -> (f64, f64) {
+    let err = wrap_angle(heading - s.theta);
+    (
+        ((v_des - s.v) / dt).clamp(-l.a_max, l.a_max),
+        (heading_gain * err).clamp(-l.w_max, l.w_max),
+    )
+}
+
+/// Speed for heading to a point `dist` metres away along a path of `remaining` metres:
+/// at most `speed`, slow enough to stop at the end with 80% of `a_max`, and only when
+/// roughly facing it (`heading_error`).
+pub(crate) fn approach_speed(speed: f64, remaining: f64, heading_error: f64, a_max: f64) -> f64 {
+    speed.min((2.0 * 0.8 * a_max * remaining).sqrt()) * heading_error.cos().max(0.0).powi(3)
+}
+
 /// The `blind` planner.
 #[derive(Debug, Clone)]
 pub struct Blind {
@@ -113,10 +137,26 @@ impl Blind {
             }
             self.next = 0;
         }
-        // Switch to the next waypoint once close to the current one.
-        let switch = self.radius.max(0.25);
-        while self.next + 1 < self.route.len() && (self.route[self.next] - p).norm() < switch {
-            self.next += 1;
+        // Head for the farthest waypoint in clear view (body-wide); re-plan when the
+        // agent has lost sight of its route.
+        if self.follow_route {
+            // Half the route margin to spare: the unicycle does not drive exact lines.
+            let c = (0.5 * (self.radius + self.clearance)).min(crate::route::clearance(obs.map, p));
+            let visible = |q: Vec2| crate::route::segment_is_clear(obs.map, p, q, c);
+            match (self.next..self.route.len())
+                .rev()
+                .find(|&k| visible(self.route[k]))
+            {
+                Some(k) => self.next = k,
+                None if self.route.len() > 1 || !visible(goal) => {
+                    self.route = plan_route(obs.map, p, goal, self.clearance, self.radius);
+                    if self.route.is_empty() {
+                        self.route.push(goal);
+                    }
+                    self.next = 0;
+                }
+                None => {}
+            }
         }
         let target = self.route[self.next];
         let rest: f64 = self.route[self.next..]
@@ -163,19 +203,20 @@ impl Planner for Blind {
                     let err = wrap_angle(heading - s.theta);
                     // Fastest speed from which the agent still stops at the goal ...
                     let mut v = self.speed.min((2.0 * brake * remaining).sqrt());
+                    // Creep where the body almost touches a wall: turning arcs are wide.
+                    let gap = crate::route::clearance(obs.map, s.position()) - self.radius;
+                    v = v.min((4.0 * gap).max(0.15));
                     // ... and slows enough for the coming corner.
                     if let Some(next) = after {
                         let turn = wrap_angle((next - target).y.atan2((next - target).x) - heading);
                         let v_corner = self.speed * turn.cos().max(0.25);
                         v = v.min((v_corner * v_corner + 2.0 * brake * dist).sqrt());
                     }
-                    (heading, v * err.cos().max(0.0))
+                    // Mostly turn first, then go: driving while far off heading cuts corners.
+                    (heading, v * err.cos().max(0.0).powi(3))
                 };
-                let err = wrap_angle(target_heading - s.theta);
-                Control::Unicycle {
-                    a: ((v_des - s.v) / obs.dt).clamp(-l.a_max, l.a_max),
-                    w: (self.heading_gain * err).clamp(-l.w_max, l.w_max),
-                }
+                let (a, w) = track(&s, target_heading, v_des, self.heading_gain, l, obs.dt);
+                Control::Unicycle { a, w }
             }
         };
         let mut plan = Plan::control(control);

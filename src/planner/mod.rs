@@ -9,6 +9,7 @@ mod blind;
 mod external;
 
 pub use blind::{Blind, BlindConfig};
+pub(crate) use blind::{approach_speed, track};
 pub use external::{External, ExternalConfig, WhenUnset};
 
 use crate::agent::{AgentId, Goal};
