@@ -171,6 +171,7 @@ pub struct Workspace {
     qux: DMatrix<f64>,
     chol: DMatrix<f64>,
     m: DMatrix<f64>,
+    w: Vec<f64>,
     dx: Vec<f64>,
 }
 
@@ -211,6 +212,7 @@ impl Workspace {
             qux: z(nu, nx),
             chol: z(nu, nu),
             m: z(nu, nx),
+            w: vec![0.0; nu],
             dx: vec![0.0; nx],
         }
     }
@@ -401,33 +403,59 @@ fn backward<D: Dynamics, C: Cost>(
         for &(r, c, v) in &ws.nz_fu {
             ws.qu[c] += v * ws.vx[r];
         }
-        // VF = Vxx fx, VG = Vxx fu (column by column over the nonzeros).
-        ws.vf.fill(0.0);
+        // Dense products over the Jacobians' nonzeros, on column-major slices:
+        // VF = Vxx fx, VG = Vxx fu (Vxx is symmetric: its column r is its row r).
+        let vxx = ws.vxx.as_slice();
+        let vf = ws.vf.as_mut_slice();
+        vf.fill(0.0);
         for &(r, c, v) in &ws.nz_fx {
-            for i in 0..nx {
-                ws.vf[(i, c)] += ws.vxx[(i, r)] * v;
+            for (o, a) in vf[c * nx..(c + 1) * nx]
+                .iter_mut()
+                .zip(&vxx[r * nx..(r + 1) * nx])
+            {
+                *o += a * v;
             }
         }
-        ws.vg.fill(0.0);
+        let vg = ws.vg.as_mut_slice();
+        vg.fill(0.0);
         for &(r, c, v) in &ws.nz_fu {
-            for i in 0..nx {
-                ws.vg[(i, c)] += ws.vxx[(i, r)] * v;
+            for (o, a) in vg[c * nx..(c + 1) * nx]
+                .iter_mut()
+                .zip(&vxx[r * nx..(r + 1) * nx])
+            {
+                *o += a * v;
             }
         }
+        // Qxx = lxx + fx' VF; Quu = luu + fu' VG; Qux = lux + fu' VF (rows: stride nrows).
         ws.qxx.copy_from(&d.lxx);
+        let qxx = ws.qxx.as_mut_slice();
         for &(r, c, v) in &ws.nz_fx {
-            for j in 0..nx {
-                ws.qxx[(c, j)] += v * ws.vf[(r, j)];
+            for (o, a) in qxx[c..]
+                .iter_mut()
+                .step_by(nx)
+                .zip(vf[r..].iter().step_by(nx))
+            {
+                *o += v * a;
             }
         }
         ws.quu.copy_from(&d.luu);
         ws.qux.copy_from(&d.lux);
+        let quu = ws.quu.as_mut_slice();
+        let qux = ws.qux.as_mut_slice();
         for &(r, c, v) in &ws.nz_fu {
-            for j in 0..nu {
-                ws.quu[(c, j)] += v * ws.vg[(r, j)];
+            for (o, a) in quu[c..]
+                .iter_mut()
+                .step_by(nu)
+                .zip(vg[r..].iter().step_by(nx))
+            {
+                *o += v * a;
             }
-            for j in 0..nx {
-                ws.qux[(c, j)] += v * ws.vf[(r, j)];
+            for (o, a) in qux[c..]
+                .iter_mut()
+                .step_by(nu)
+                .zip(vf[r..].iter().step_by(nx))
+            {
+                *o += v * a;
             }
         }
 
@@ -444,57 +472,61 @@ fn backward<D: Dynamics, C: Cost>(
             k[i] = -ws.qu[i];
         }
         cholesky_solve(&ws.chol, k);
-        let kk = &mut ws.gains_kk[t];
-        for j in 0..nx {
-            let col = &mut kk.column_mut(j);
-            for i in 0..nu {
-                col[i] = -ws.qux[(i, j)];
+        let kk = ws.gains_kk[t].as_mut_slice();
+        for (col, q) in kk
+            .chunks_exact_mut(nu)
+            .zip(ws.qux.as_slice().chunks_exact(nu))
+        {
+            for (o, a) in col.iter_mut().zip(q) {
+                *o = -a;
             }
-            let s = col.as_mut_slice();
-            cholesky_solve(&ws.chol, s);
+            cholesky_solve(&ws.chol, col);
         }
+        let kk = ws.gains_kk[t].as_slice();
         let k = &ws.gains_k[t * nu..(t + 1) * nu];
+        let quu = ws.quu.as_slice();
+        let qux = ws.qux.as_slice();
 
         // Value function: Vx = Qx + K'(Quu k + Qu) + Qux' k;
-        // Vxx = Qxx + K'(Quu K + Qux) + Qux' K.
-        // M = Quu K + Qux (nu x nx); w = Quu k + Qu.
-        ws.m.copy_from(&ws.qux);
-        for j in 0..nx {
-            for i in 0..nu {
-                let mut s = 0.0;
-                for l in 0..nu {
-                    s += ws.quu[(i, l)] * kk[(l, j)];
+        // Vxx = Qxx + K'(Quu K + Qux) + Qux' K, with M = Quu K + Qux (nu x nx).
+        let m = ws.m.as_mut_slice();
+        m.copy_from_slice(qux);
+        for (mcol, kcol) in m.chunks_exact_mut(nu).zip(kk.chunks_exact(nu)) {
+            for (l, &kl) in kcol.iter().enumerate() {
+                for (o, a) in mcol.iter_mut().zip(&quu[l * nu..(l + 1) * nu]) {
+                    *o += a * kl;
                 }
-                ws.m[(i, j)] += s;
+            }
+        }
+        let w = &mut ws.w;
+        w.copy_from_slice(ws.qu.as_slice());
+        for (l, &kl) in k.iter().enumerate() {
+            for (o, a) in w.iter_mut().zip(&quu[l * nu..(l + 1) * nu]) {
+                *o += a * kl;
             }
         }
         for j in 0..nx {
-            let mut s = ws.qx[j];
-            for i in 0..nu {
-                let mut w = ws.qu[i];
-                for l in 0..nu {
-                    w += ws.quu[(i, l)] * k[l];
-                }
-                s += kk[(i, j)] * w + ws.qux[(i, j)] * k[i];
-            }
-            ws.vx[j] = s;
+            let (kcol, qcol) = (&kk[j * nu..(j + 1) * nu], &qux[j * nu..(j + 1) * nu]);
+            ws.vx[j] = ws.qx[j] + dot(kcol, w) + dot(qcol, k);
         }
+        let m = ws.m.as_slice();
+        let qxx = ws.qxx.as_slice();
+        let vxx = ws.vxx.as_mut_slice();
         for j in 0..nx {
+            let (kj, mj) = (&kk[j * nu..(j + 1) * nu], &m[j * nu..(j + 1) * nu]);
             for i in 0..=j {
-                let mut s = ws.qxx[(i, j)];
-                for l in 0..nu {
-                    s += kk[(l, i)] * ws.m[(l, j)] + ws.qux[(l, i)] * kk[(l, j)];
-                }
-                ws.vxx[(i, j)] = s;
-            }
-        }
-        for j in 0..nx {
-            for i in j + 1..nx {
-                ws.vxx[(i, j)] = ws.vxx[(j, i)];
+                let (ki, qi) = (&kk[i * nu..(i + 1) * nu], &qux[i * nu..(i + 1) * nu]);
+                let s = qxx[i + j * nx] + dot(ki, mj) + dot(qi, kj);
+                vxx[i + j * nx] = s;
+                vxx[j + i * nx] = s;
             }
         }
     }
     Some(grad2.sqrt())
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Rolls out `u = u_bar + alpha k + K (x - x_bar)` into the `new_*` buffers; returns its cost.
@@ -530,45 +562,46 @@ fn forward<D: Dynamics, C: Cost>(
 }
 
 /// Lower Cholesky factor in place (upper part left as is). False if not positive definite.
-fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
-    let n = a.nrows();
+fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
+    let n = m.nrows();
+    let a = m.as_mut_slice(); // column-major: (i, j) at i + j*n
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let mut d = a[j + j * n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            d -= a[j + k * n] * a[j + k * n];
         }
         if !(d > 0.0) || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        a[j + j * n] = d;
         for i in j + 1..n {
-            let mut s = a[(i, j)];
+            let mut s = a[i + j * n];
             for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
+                s -= a[i + k * n] * a[j + k * n];
             }
-            a[(i, j)] = s / d;
+            a[i + j * n] = s / d;
         }
     }
     true
 }
 
 /// Solves `L L' x = b` in place with the factor from [`cholesky_in_place`].
-fn cholesky_solve(l: &DMatrix<f64>, b: &mut [f64]) {
-    let n = l.nrows();
+fn cholesky_solve(m: &DMatrix<f64>, b: &mut [f64]) {
+    let n = m.nrows();
+    let l = m.as_slice();
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= l[(i, k)] * b[k];
+            s -= l[i + k * n] * b[k];
         }
-        b[i] = s / l[(i, i)];
+        b[i] = s / l[i + i * n];
     }
+    // L' is upper triangular; row i of L' is column i of L (contiguous).
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
+        let col = &l[i * n..(i + 1) * n];
+        let s = b[i] - dot(&col[i + 1..], &b[i + 1..]);
+        b[i] = s / col[i];
     }
 }
 

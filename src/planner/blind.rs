@@ -199,12 +199,26 @@ impl Planner for Blind {
                 {
                     (ego.goal.heading.unwrap_or(s.theta), 0.0)
                 } else {
-                    let heading = to_target.y.atan2(to_target.x);
+                    // Where the body almost touches a wall, creep and lean away from it:
+                    // turning arcs are wide and a line in view may still graze it.
+                    let p = s.position();
+                    let gap = crate::route::clearance(obs.map, p) - self.radius;
+                    let mut dir = to_target / dist.max(1e-9);
+                    if gap < 0.05 {
+                        let h = 1e-3;
+                        let c = |q: Vec2| crate::route::clearance(obs.map, q);
+                        let grad = Vec2::new(
+                            c(p + Vec2::new(h, 0.0)) - c(p - Vec2::new(h, 0.0)),
+                            c(p + Vec2::new(0.0, h)) - c(p - Vec2::new(0.0, h)),
+                        );
+                        if grad.norm() > 0.0 {
+                            dir += grad.normalize();
+                        }
+                    }
+                    let heading = dir.y.atan2(dir.x);
                     let err = wrap_angle(heading - s.theta);
                     // Fastest speed from which the agent still stops at the goal ...
                     let mut v = self.speed.min((2.0 * brake * remaining).sqrt());
-                    // Creep where the body almost touches a wall: turning arcs are wide.
-                    let gap = crate::route::clearance(obs.map, s.position()) - self.radius;
                     v = v.min((4.0 * gap).max(0.15));
                     // ... and slows enough for the coming corner.
                     if let Some(next) = after {
