@@ -20,6 +20,7 @@ pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
     "u_turn_wide",
     "ipg_hallway",
     "ipg_hallway_three",
+    "ipg_hallway_mixed",
     "ipg_hallway_wide",
     "ipg_t_intersection",
     "ipg_t_intersection_wide",
@@ -35,10 +36,12 @@ pub const PROFILES: &[(&str, &str)] = embed!("agents":
     "blind_fast",
     "external",
     "ipg",
+    "ipg_assertive",
+    "ipg_cautious",
 );
 
 /// The scene run when `ipgsim run` gets no scene.
-pub const DEFAULT_SCENARIO: &str = "hallway_standard";
+pub const DEFAULT_SCENARIO: &str = "ipg_hallway";
 
 pub fn scenario(name: &str) -> Option<&'static str> {
     SCENARIOS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)

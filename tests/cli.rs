@@ -102,7 +102,7 @@ fn run_without_a_scene_runs_the_builtin_demo_anywhere() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json = std::fs::read_to_string(dir.path().join("demo/episode.json")).unwrap();
-    assert!(json.contains("\"hallway_standard\""), "{json}");
+    assert!(json.contains("\"ipg_hallway\""), "{json}");
     assert!(json.contains("\"steps\": 30"), "--steps caps the episode");
 }
 

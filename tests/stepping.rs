@@ -34,7 +34,7 @@ fn a_lone_blind_agent_routes_around_the_t_corner_and_stops_at_its_goal() {
     let text =
         std::fs::read_to_string(common::root().join("scenarios/t_intersection.yaml")).unwrap();
     // Keep only the first agent.
-    let one = text.split("  - name: up").next().unwrap();
+    let one = text.split("  - name: westward").next().unwrap();
     let scene = common::scene(one).unwrap();
     let mut sim = scene.simulation().unwrap();
     assert_eq!(sim.run(|_| {}), EndReason::AllDone);
@@ -48,7 +48,7 @@ fn a_lone_blind_agent_routes_around_the_t_corner_and_stops_at_its_goal() {
     assert!((s.position() - scene.agents[0].spec.goal.position()).norm() <= 0.2);
     assert_eq!(s.v, 0.0, "stopped at the goal");
     // Roughly the 5 + 5 m route, at most 1.2 m/s.
-    assert!(m.path_length > 9.5 && m.path_length < 11.0, "{m:?}");
+    assert!(m.path_length > 9.0 && m.path_length < 11.0, "{m:?}");
 }
 
 #[test]

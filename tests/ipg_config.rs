@@ -1,0 +1,130 @@
+//! IPG parameters: bad values are config errors naming the field; every strategy can be
+//! switched off; results do not depend on the thread count.
+
+mod common;
+use ipgsim::Scene;
+
+fn with_planner(planner: &str) -> Result<Scene, ipgsim::SceneError> {
+    common::scene(&common::open_scene(
+        "",
+        &format!(
+            "  - {{planner: {planner}, start: {{position: [-3, 0]}}, goal: {{position: [3, 0]}}}}\n  - {{profile: ipg, start: {{position: [3, 0.5]}}, goal: {{position: [-3, 0.5]}}}}\n"
+        ),
+    ))
+}
+
+#[test]
+fn bad_parameters_name_their_field() {
+    for (planner, path) in [
+        ("{type: ipg, horizon: 0}", "agents[0].planner.horizon"),
+        (
+            "{type: ipg, safety_weight: -1}",
+            "agents[0].planner.safety_weight",
+        ),
+        ("{type: ipg, D: -1}", "agents[0].planner.safety_weight"),
+        (
+            "{type: ipg, goal_weights: [0.01, -0.01, 0, 0]}",
+            "agents[0].planner.goal_weights[1]",
+        ),
+        (
+            "{type: ipg, input_weights: [0, 1]}",
+            "agents[0].planner.input_weights[0]",
+        ),
+        (
+            "{type: ipg, safety_distance: 0}",
+            "agents[0].planner.safety_distance",
+        ),
+        (
+            "{type: ipg, conservative: {factor: 1.5}}",
+            "agents[0].planner.conservative.factor",
+        ),
+        (
+            "{type: ipg, deadlock: {probability: 2}}",
+            "agents[0].planner.deadlock.probability",
+        ),
+        (
+            "{type: ipg, solver: {max_iterations: 0}}",
+            "agents[0].planner.solver.max_iterations",
+        ),
+        (
+            "{type: ipg, randomize: {safety_distance: [2.0, 1.2]}}",
+            "agents[0].planner.randomize.safety_distance",
+        ),
+    ] {
+        let e = with_planner(planner).unwrap_err();
+        assert_eq!(e.path, path, "{planner}: {e}");
+        assert!(e.line.is_some(), "{planner}: {e}");
+    }
+    let e = with_planner("{type: ipg, horizon: .nan}").unwrap_err();
+    assert!(e.message.contains("non-finite"), "{e}");
+    let e = with_planner("{type: ipg, horizn: 20}").unwrap_err();
+    assert!(e.message.contains("unknown field `horizn`"), "{e}");
+}
+
+#[test]
+fn ipg_needs_unicycle_dynamics() {
+    let yaml = common::open_scene(
+        "",
+        "  - {planner: {type: ipg}, dynamics: holonomic, start: {position: [-3, 0]}, goal: {position: [3, 0]}}\n",
+    );
+    let e = common::scene(&yaml).unwrap_err();
+    assert!(e.message.contains("unicycle"), "{e}");
+}
+
+#[test]
+fn every_strategy_can_be_switched_off() {
+    let off = "{type: ipg, multiple_solutions: {enabled: false}, adaptive_safety: {enabled: false}, conservative: {enabled: false}, deadlock: {enabled: false}, route_guidance: false, track_when_alone: false, arrival_distance: 0}";
+    let scene = with_planner(off).unwrap();
+    let mut sim = scene.simulation().unwrap();
+    for _ in 0..30 {
+        sim.step();
+    }
+    let p = sim.last_plan(ipgsim::AgentId(0)).expect("planned");
+    assert_eq!(p.diagnostic("candidates"), Some(1.0), "single solution");
+}
+
+#[test]
+fn ipg_episodes_are_identical_at_one_and_two_threads() {
+    let mut scene = Scene::load("scenarios/ipg_hallway.yaml").unwrap();
+    scene.settings.max_steps = 150;
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut sim = scene.simulation().unwrap();
+                let mut bits = Vec::new();
+                sim.run(|s| {
+                    for st in &s.world().states {
+                        bits.extend([
+                            st.x.to_bits(),
+                            st.y.to_bits(),
+                            st.theta.to_bits(),
+                            st.v.to_bits(),
+                        ]);
+                    }
+                });
+                bits
+            })
+    };
+    let one = run(1);
+    assert_eq!(one.len(), 150 * 2 * 4);
+    assert_eq!(one, run(2));
+}
+
+#[test]
+fn different_seeds_give_different_agents() {
+    // Safety distances are drawn per agent from the profile's range.
+    let a = Scene::load("scenarios/ipg_hallway.yaml").unwrap();
+    let mut b = a.clone();
+    b.seed = 99;
+    let run = |s: &Scene| {
+        let mut sim = s.simulation().unwrap();
+        for _ in 0..100 {
+            sim.step();
+        }
+        sim.world().states[0]
+    };
+    assert_ne!(run(&a), run(&b));
+}
