@@ -698,6 +698,7 @@ impl IpgPlanner {
         game: &Game,
         ids: &[AgentId],
         limits: &Limits,
+        quiet_gap: f64,
     ) -> Vec<(&'static str, Vec<f64>)> {
         let n = game.n();
         let t_len = self.cfg.horizon;
@@ -721,7 +722,9 @@ impl IpgPlanner {
             ("zero", vec![0.0; t_len * nu])
         }];
         let m = self.cfg.multiple_solutions.clone();
-        if !m.enabled {
+        // Far from everyone along the warm-started plan, the game is not yet an
+        // interaction: one solve from the previous plan is as good as many.
+        if !m.enabled || (have_warm && quiet(game, &inits[0].1, quiet_gap)) {
             return inits;
         }
         if have_warm {
@@ -832,6 +835,29 @@ fn bounds(l: &Limits, factor: f64) -> InputBounds {
     }
 }
 
+/// True when rolling out controls `u` keeps every pair of players at least `gap` apart.
+fn quiet(game: &Game, u: &[f64], gap: f64) -> bool {
+    let n = game.n();
+    let horizon = u.len() / (2 * n);
+    let mut x = game.x0();
+    let mut next = x.clone();
+    for t in 0..=horizon {
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (x[4 * i] - x[4 * j]).hypot(x[4 * i + 1] - x[4 * j + 1]);
+                if d < gap {
+                    return false;
+                }
+            }
+        }
+        if t < horizon {
+            ilqr::Dynamics::step(game, &x, &u[t * 2 * n..(t + 1) * 2 * n], &mut next);
+            std::mem::swap(&mut x, &mut next);
+        }
+    }
+    true
+}
+
 /// True when no two agents overlap and no agent is inside an obstacle along the plan.
 fn collision_free(game: &Game, xs: &[f64], radii: &[f64]) -> bool {
     let n = game.n();
@@ -897,7 +923,7 @@ impl Planner for IpgPlanner {
             .chain(neighbours.iter().map(|&k| obs.others[k].radius))
             .collect();
         let (nx, nu, t_len) = (4 * game.n(), 2 * game.n(), self.cfg.horizon);
-        let inits = self.initialisations(&game, &ids, &obs.ego.limits);
+        let inits = self.initialisations(&game, &ids, &obs.ego.limits, d_safe + 1.0);
         if self.workspaces.len() < inits.len() || !self.workspaces[0].fits(nx, nu, t_len) {
             self.workspaces = (0..inits.len())
                 .map(|_| Workspace::new(nx, nu, t_len))
