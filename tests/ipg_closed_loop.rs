@@ -5,8 +5,11 @@ mod common;
 use ipgsim::sim::{EndReason, EventKind, Outcome};
 use ipgsim::{AgentId, Scene, Simulation};
 
-/// Runs a scene, recording each agent's distance to its goal and speed per step.
-fn run(name: &str) -> (Scene, Simulation, Vec<Vec<(f64, f64, f64, f64)>>) {
+/// Per step of one agent: (distance to goal, speed, x, y).
+type Track = Vec<(f64, f64, f64, f64)>;
+
+/// Runs a scene, recording each agent's distance to its goal, speed and position per step.
+fn run(name: &str) -> (Scene, Simulation, Vec<Track>) {
     let scene = Scene::load(&format!("scenarios/{name}.yaml")).unwrap();
     let mut sim = scene.simulation().unwrap();
     let n = scene.agents.len();
