@@ -128,6 +128,10 @@ pub struct IpgConfig {
     /// weights make the last metre not worth a turn. 0 switches docking off. Default 1.0.
     #[serde(default = "d_arrival")]
     pub arrival_distance: f64,
+    /// Brake when the chosen plan itself reaches into an obstacle within 3 steps (not in
+    /// the paper). Default true.
+    #[serde(default = "yes")]
+    pub safety_filter: bool,
     /// With nobody to play with, follow the route to the goal with the `blind` tracking
     /// law (true) or still solve the single-agent problem (false). Default true.
     #[serde(default = "yes")]
@@ -965,7 +969,21 @@ impl Planner for IpgPlanner {
         };
         let ws = &self.workspaces[best];
         let report = results[best];
-        let (a, w) = (ws.us[0], ws.us[1]);
+        let (mut a, w) = (ws.us[0], ws.us[1]);
+        // Safety filter: if the plan itself runs the ego into a wall within the next few
+        // steps (soft penalties can lose against momentum), brake instead of accelerating.
+        let guard = (1..=3.min(t_len)).any(|t| {
+            let p = Vec2::new(ws.xs[t * nx], ws.xs[t * nx + 1]);
+            obs.map
+                .obstacle_distance(p)
+                .0
+                .min(obs.map.boundary_clearance(p))
+                < obs.ego.radius
+        });
+        if guard && self.cfg.safety_filter {
+            let v = obs.ego.state.v;
+            a = (-v / obs.dt).clamp(-obs.ego.limits.a_max, obs.ego.limits.a_max);
+        }
         if !(a.is_finite() && w.is_finite()) {
             self.previous.clear();
             return Err(PlannerError(
@@ -1010,6 +1028,7 @@ impl Planner for IpgPlanner {
             ("feasible".into(), if feasible { 1.0 } else { 0.0 }),
             ("deadlock".into(), if deadlock { 1.0 } else { 0.0 }),
             ("yielding_assumed".into(), self.yielding.len() as f64),
+            ("safety_brake".into(), if guard { 1.0 } else { 0.0 }),
         ];
         plan.status = Some(format!(
             "{}{}",
