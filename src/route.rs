@@ -48,6 +48,73 @@ impl PartialOrd for Open {
     }
 }
 
+/// A uniform grid of square cells over a rectangle (cell indices row-major).
+#[derive(Debug, Clone)]
+struct Grid {
+    domain: Aabb,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl Grid {
+    fn new(domain: Aabb, cell: f64) -> Self {
+        Self {
+            domain,
+            cell,
+            nx: (domain.width() / cell).ceil().max(1.0) as usize,
+            ny: (domain.height() / cell).ceil().max(1.0) as usize,
+        }
+    }
+    fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+    fn center(&self, i: usize) -> Vec2 {
+        Vec2::new(
+            self.domain.min[0] + ((i % self.nx) as f64 + 0.5) * self.cell,
+            self.domain.min[1] + ((i / self.nx) as f64 + 0.5) * self.cell,
+        )
+    }
+    fn index(&self, p: Vec2) -> usize {
+        let ix = (((p.x - self.domain.min[0]) / self.cell).floor() as isize)
+            .clamp(0, self.nx as isize - 1);
+        let iy = (((p.y - self.domain.min[1]) / self.cell).floor() as isize)
+            .clamp(0, self.ny as isize - 1);
+        iy as usize * self.nx + ix as usize
+    }
+    /// The 8-connected neighbours of `u` inside the grid with their step lengths (m);
+    /// with `passable`, only passable ones, and diagonals only between passable sides.
+    fn neighbours<'a>(
+        &'a self,
+        u: usize,
+        passable: Option<&'a dyn Fn(usize) -> bool>,
+    ) -> impl Iterator<Item = (usize, f64)> + 'a {
+        let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
+        NEIGHBOURS.iter().filter_map(move |&(dx, dy)| {
+            let (vx, vy) = (ux + dx, uy + dy);
+            if vx < 0 || vy < 0 || vx >= self.nx as isize || vy >= self.ny as isize {
+                return None;
+            }
+            let at = |x: isize, y: isize| y as usize * self.nx + x as usize;
+            let v = at(vx, vy);
+            if let Some(ok) = passable
+                && (!ok(v) || (dx != 0 && dy != 0 && (!ok(at(vx, uy)) || !ok(at(ux, vy)))))
+            {
+                return None;
+            }
+            let diagonal = dx != 0 && dy != 0;
+            Some((
+                v,
+                if diagonal {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                } * self.cell,
+            ))
+        })
+    }
+}
+
 /// A route from `start` to `goal` keeping `clearance` (m) from obstacles where possible:
 /// the waypoints after `start`, ending with `goal`. Falls back to smaller clearances
 /// (down to `min_clearance`), then to the straight line.
@@ -103,20 +170,10 @@ fn grid_route(
     c: f64,
     cell: f64,
 ) -> Option<Vec<Vec2>> {
-    let nx = (b.width() / cell).ceil() as usize;
-    let ny = (b.height() / cell).ceil() as usize;
-    let center = |i: usize| {
-        Vec2::new(
-            b.min[0] + ((i % nx) as f64 + 0.5) * cell,
-            b.min[1] + ((i / nx) as f64 + 0.5) * cell,
-        )
-    };
-    let index = |p: Vec2| {
-        let ix = (((p.x - b.min[0]) / cell).floor() as isize).clamp(0, nx as isize - 1) as usize;
-        let iy = (((p.y - b.min[1]) / cell).floor() as isize).clamp(0, ny as isize - 1) as usize;
-        iy * nx + ix
-    };
-    let free: Vec<bool> = (0..nx * ny)
+    let grid = Grid::new(*b, cell);
+    let center = |i: usize| grid.center(i);
+    let index = |p: Vec2| grid.index(p);
+    let free: Vec<bool> = (0..grid.len())
         .map(|i| clearance(map, center(i)) >= c)
         .collect();
     let coarse = cell > 0.5 * c;
@@ -131,8 +188,8 @@ fn grid_route(
         let (dx, dy) = (d.x.abs(), d.y.abs());
         dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
     };
-    let mut dist = vec![f64::INFINITY; nx * ny];
-    let mut parent = vec![usize::MAX; nx * ny];
+    let mut dist = vec![f64::INFINITY; grid.len()];
+    let mut parent = vec![usize::MAX; grid.len()];
     let mut heap = BinaryHeap::new();
     dist[s] = 0.0;
     heap.push(Open {
@@ -147,33 +204,7 @@ fn grid_route(
         if gc > dist[u] {
             continue;
         }
-        let (ux, uy) = ((u % nx) as isize, (u / nx) as isize);
-        for (dx, dy) in [
-            (1, 0),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            let (vx, vy) = (ux + dx, uy + dy);
-            if vx < 0 || vy < 0 || vx >= nx as isize || vy >= ny as isize {
-                continue;
-            }
-            let v = vy as usize * nx + vx as usize;
-            if !passable(v) {
-                continue;
-            }
-            // No corner cutting on diagonals.
-            if dx != 0 && dy != 0 {
-                let a = uy as usize * nx + vx as usize;
-                let bb = vy as usize * nx + ux as usize;
-                if !passable(a) || !passable(bb) {
-                    continue;
-                }
-            }
+        for (v, step) in grid.neighbours(u, Some(&passable)) {
             // On coarse grids a thin wall can sit between two free cell centres.
             if coarse
                 && !segment_is_clear(
@@ -185,11 +216,6 @@ fn grid_route(
             {
                 continue;
             }
-            let step = if dx != 0 && dy != 0 {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            } * cell;
             let nd = gc + step;
             if nd < dist[v] {
                 dist[v] = nd;
@@ -304,10 +330,7 @@ mod tests {
 /// clearance), for steering toward goals hidden behind walls.
 #[derive(Debug, Clone)]
 pub struct CostToGo {
-    domain: Aabb,
-    cell: f64,
-    nx: usize,
-    ny: usize,
+    grid: Grid,
     dist: Vec<f64>,
     goal: Vec2,
 }
@@ -317,85 +340,43 @@ impl CostToGo {
     /// from obstacles and the boundary.
     pub fn build(map: &Map, goal: Vec2, clearance: f64) -> Self {
         let b = map.boundary;
-        let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
-        let nx = (b.width() / cell).ceil().max(1.0) as usize;
-        let ny = (b.height() / cell).ceil().max(1.0) as usize;
-        let mut f = Self {
-            domain: b,
-            cell,
-            nx,
-            ny,
-            dist: vec![f64::INFINITY; nx * ny],
-            goal,
-        };
-        let free: Vec<bool> = (0..nx * ny)
-            .map(|i| self::clearance(map, f.center(i)) >= clearance)
+        let grid = Grid::new(
+            b,
+            (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
+        );
+        let free: Vec<bool> = (0..grid.len())
+            .map(|i| self::clearance(map, grid.center(i)) >= clearance)
             .collect();
-        let g = f.index(goal);
-        f.dist[g] = (f.center(g) - goal).norm();
+        let mut dist = vec![f64::INFINITY; grid.len()];
+        let g = grid.index(goal);
+        dist[g] = (grid.center(g) - goal).norm();
         let mut heap = BinaryHeap::new();
         heap.push(Open {
-            f: f.dist[g],
+            f: dist[g],
             g: 0.0,
             cell: g,
         });
+        let passable = |i: usize| free[i];
         while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
-            if du > f.dist[u] {
+            if du > dist[u] {
                 continue;
             }
-            let (ux, uy) = ((u % nx) as isize, (u / nx) as isize);
-            for (dx, dy) in NEIGHBOURS {
-                let (vx, vy) = (ux + dx, uy + dy);
-                if vx < 0 || vy < 0 || vx >= nx as isize || vy >= ny as isize {
-                    continue;
-                }
-                let v = vy as usize * nx + vx as usize;
-                if !free[v] {
-                    continue;
-                }
-                if dx != 0 && dy != 0 {
-                    let a = uy as usize * nx + vx as usize;
-                    let bb = vy as usize * nx + ux as usize;
-                    if !free[a] || !free[bb] {
-                        continue;
-                    }
-                }
-                let step = if dx != 0 && dy != 0 {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                } * cell;
-                let nd = du + step;
-                if nd < f.dist[v] {
-                    f.dist[v] = nd;
+            for (v, step) in grid.neighbours(u, Some(&passable)) {
+                if du + step < dist[v] {
+                    dist[v] = du + step;
                     heap.push(Open {
-                        f: nd,
+                        f: dist[v],
                         g: 0.0,
                         cell: v,
                     });
                 }
             }
         }
-        f
+        Self { grid, dist, goal }
     }
 
     pub fn goal(&self) -> Vec2 {
         self.goal
-    }
-
-    fn center(&self, i: usize) -> Vec2 {
-        Vec2::new(
-            self.domain.min[0] + ((i % self.nx) as f64 + 0.5) * self.cell,
-            self.domain.min[1] + ((i / self.nx) as f64 + 0.5) * self.cell,
-        )
-    }
-
-    fn index(&self, p: Vec2) -> usize {
-        let ix = (((p.x - self.domain.min[0]) / self.cell).floor() as isize)
-            .clamp(0, self.nx as isize - 1);
-        let iy = (((p.y - self.domain.min[1]) / self.cell).floor() as isize)
-            .clamp(0, self.ny as isize - 1);
-        iy as usize * self.nx + ix as usize
     }
 
     /// A stand-in goal for an agent at `p`: the goal itself when in clear view, else a
@@ -405,17 +386,18 @@ impl CostToGo {
         if segment_is_clear(map, p, self.goal, min_clearance) {
             return self.goal;
         }
+        let grid = &self.grid;
         // Start from the best reachable cell around p (p may sit closer to a wall).
-        let mut u = self.index(p);
+        let mut u = grid.index(p);
         if !self.dist[u].is_finite() {
-            let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
+            let (ux, uy) = ((u % grid.nx) as isize, (u / grid.nx) as isize);
             let mut best = (f64::INFINITY, u);
             for dy in -3..=3 {
                 for dx in -3..=3 {
                     let (x, y) = (ux + dx, uy + dy);
-                    if x >= 0 && y >= 0 && x < self.nx as isize && y < self.ny as isize {
-                        let v = y as usize * self.nx + x as usize;
-                        let d = self.dist[v] + (self.center(v) - p).norm();
+                    if x >= 0 && y >= 0 && x < grid.nx as isize && y < grid.ny as isize {
+                        let v = y as usize * grid.nx + x as usize;
+                        let d = self.dist[v] + (grid.center(v) - p).norm();
                         if d < best.0 {
                             best = (d, v);
                         }
@@ -427,35 +409,31 @@ impl CostToGo {
             }
             u = best.1;
         }
-        let remaining = self.dist[u] + (self.center(u) - p).norm();
+        let remaining = self.dist[u] + (grid.center(u) - p).norm();
         // The route down the field (up to 8 m ahead), then the farthest of its points in
         // view, checked every few cells.
         let mut path = vec![u];
-        let max_cells = (8.0 / self.cell).ceil() as usize;
+        let max_cells = (8.0 / grid.cell).ceil() as usize;
         while path.len() < max_cells {
             let u = *path.last().unwrap_or(&u);
-            let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
-            let mut next = u;
-            for (dx, dy) in NEIGHBOURS {
-                let (x, y) = (ux + dx, uy + dy);
-                if x >= 0 && y >= 0 && x < self.nx as isize && y < self.ny as isize {
-                    let v = y as usize * self.nx + x as usize;
-                    if self.dist[v] < self.dist[next] {
-                        next = v;
-                    }
+            let next = grid.neighbours(u, None).map(|(v, _)| v).fold(u, |best, v| {
+                if self.dist[v] < self.dist[best] {
+                    v
+                } else {
+                    best
                 }
-            }
+            });
             if next == u {
                 break;
             }
             path.push(next);
         }
-        let mut seen = self.center(path[0]);
+        let mut seen = grid.center(path[0]);
         for &v in path.iter().step_by(4).skip(1) {
-            if !segment_is_clear(map, p, self.center(v), min_clearance) {
+            if !segment_is_clear(map, p, grid.center(v), min_clearance) {
                 break;
             }
-            seen = self.center(v);
+            seen = grid.center(v);
         }
         let dir = seen - p;
         if dir.norm() < 1e-9 {

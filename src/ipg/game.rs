@@ -611,24 +611,9 @@ mod tests {
 
     /// Gradient equals finite differences; Hessian equals the PSD-clipped FD Hessian.
     fn check(name: &str, g: &Game) {
+        check_gradient(name, g);
         let d = analytic(g);
-        let (grad, hess) = numeric(g);
-        for i in 0..12 {
-            assert!(
-                (d.lx[i] - grad[i]).abs() < 1e-6,
-                "{name}: lx[{i}] {} vs {}",
-                d.lx[i],
-                grad[i]
-            );
-        }
-        for i in 0..6 {
-            assert!(
-                (d.lu[i] - grad[12 + i]).abs() < 1e-6,
-                "{name}: lu[{i}] {} vs {}",
-                d.lu[i],
-                grad[12 + i]
-            );
-        }
+        let (_, hess) = numeric(g);
         let clipped = clip_psd(&hess);
         let mut full = DMatrix::zeros(18, 18);
         full.view_mut((0, 0), (12, 12)).copy_from(&d.lxx);
