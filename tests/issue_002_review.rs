@@ -171,3 +171,15 @@ fn an_infinite_boundary_is_rejected() {
     let e = common::scene(yaml).unwrap_err();
     assert_eq!(e.path, "boundary", "{e}");
 }
+
+#[test]
+fn agent_perception_changes_single_fields() {
+    let yaml = common::open_scene(
+        "perception: {line_of_sight: false, range: 3}",
+        "  - {profile: blind, perception: {range: 5}, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n",
+    );
+    let scene = common::scene(&yaml).unwrap();
+    let p = scene.agents[0].spec.perception;
+    assert_eq!(p.range, 5.0);
+    assert!(!p.line_of_sight, "kept from the scene");
+}

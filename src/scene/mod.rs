@@ -84,7 +84,7 @@ pub struct SceneFile {
     pub on_goal: OnGoal,
     #[serde(default)]
     pub on_planner_error: OnPlannerError,
-    /// Default senses of every agent (an agent's own `perception` replaces it).
+    /// Default senses of every agent (profiles and agents may change single fields).
     #[serde(default)]
     pub perception: Perception,
     pub boundary: Aabb,
@@ -178,6 +178,37 @@ impl LimitsPatch {
     }
 }
 
+/// Perception as written in a profile or agent: any subset of the fields.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerceptionPatch {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line_of_sight: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rear_occlusion: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub behind_radius: Option<f64>,
+}
+
+impl PerceptionPatch {
+    fn apply(&self, p: &mut Perception) {
+        if let Some(v) = self.range {
+            p.range = v;
+        }
+        if let Some(v) = self.line_of_sight {
+            p.line_of_sight = v;
+        }
+        if let Some(v) = self.rear_occlusion {
+            p.rear_occlusion = v;
+        }
+        if let Some(v) = self.behind_radius {
+            p.behind_radius = v;
+        }
+    }
+}
+
 /// Start state as written.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -232,9 +263,9 @@ pub struct AgentEntry {
     pub dynamics: Option<Dynamics>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limits: Option<LimitsPatch>,
-    /// Replaces the scene's default perception.
+    /// Changes single fields of the scene's default perception.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perception: Option<Perception>,
+    pub perception: Option<PerceptionPatch>,
     pub start: StartEntry,
     pub goal: GoalEntry,
 }
@@ -262,9 +293,9 @@ pub struct Profile {
     /// Goal distance tolerance (m). Default 0.2.
     #[serde(default = "default_goal_tolerance")]
     pub goal_tolerance: f64,
-    /// Replaces the scene's default perception.
+    /// Changes single fields of the scene's default perception.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub perception: Option<Perception>,
+    pub perception: Option<PerceptionPatch>,
     pub planner: Arc<dyn PlannerConfig>,
 }
 
@@ -630,10 +661,14 @@ impl Resolver<'_> {
             };
             return Err(self.err(path, err.to_string()));
         }
-        let perception = e
-            .perception
-            .or(profile.as_ref().and_then(|p| p.perception))
-            .unwrap_or(file.perception);
+        // Layered field by field: scene defaults < profile < agent entry.
+        let mut perception = file.perception;
+        for patch in [profile.as_ref().and_then(|p| p.perception), e.perception]
+            .into_iter()
+            .flatten()
+        {
+            patch.apply(&mut perception);
+        }
         self.check_perception(&at("perception"), &perception)?;
 
         let g = &e.goal;
