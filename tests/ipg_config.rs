@@ -18,6 +18,14 @@ fn bad_parameters_name_their_field() {
     for (planner, path) in [
         ("{type: ipg, horizon: 0}", "agents[0].planner.horizon"),
         (
+            "{type: ipg, horizon: 1000000000}",
+            "agents[0].planner.horizon",
+        ),
+        (
+            "{type: ipg, neighbours: 100}",
+            "agents[0].planner.neighbours",
+        ),
+        (
             "{type: ipg, safety_weight: -1}",
             "agents[0].planner.safety_weight",
         ),

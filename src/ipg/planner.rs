@@ -325,8 +325,27 @@ fn range(field: &str, r: Option<[f64; 2]>) -> Result<(), ConfigError> {
 
 impl IpgConfig {
     fn validate(&self) -> Result<(), ConfigError> {
-        if self.horizon == 0 {
-            return Err(err("horizon", "must be at least 1"));
+        // Upper bounds keep a typo from allocating gigabytes.
+        if !(1..=1000).contains(&self.horizon) {
+            return Err(err(
+                "horizon",
+                format!("must be in 1..=1000 (got {})", self.horizon),
+            ));
+        }
+        if self.neighbours > 16 {
+            return Err(err(
+                "neighbours",
+                format!("must be at most 16 (got {})", self.neighbours),
+            ));
+        }
+        if self.multiple_solutions.noise_samples > 64 {
+            return Err(err(
+                "multiple_solutions.noise_samples",
+                format!(
+                    "must be at most 64 (got {})",
+                    self.multiple_solutions.noise_samples
+                ),
+            ));
         }
         for (k, w) in self.goal_weights.iter().enumerate() {
             nonneg(&format!("goal_weights[{k}]"), *w)?;
@@ -369,8 +388,11 @@ impl IpgConfig {
             ));
         }
         let d = &self.deadlock;
-        if d.window == 0 {
-            return Err(err("deadlock.window", "must be at least 1"));
+        if !(1..=100_000).contains(&d.window) {
+            return Err(err(
+                "deadlock.window",
+                format!("must be in 1..=100000 (got {})", d.window),
+            ));
         }
         nonneg("deadlock.displacement", d.displacement)?;
         if !(0.0..=1.0).contains(&d.probability) {
