@@ -136,3 +136,30 @@ fn different_seeds_give_different_agents() {
     };
     assert_ne!(run(&a), run(&b));
 }
+
+#[test]
+fn hard_constraints_run_through_the_augmented_lagrangian() {
+    let scene =
+        with_planner("{type: ipg, hard_constraints: {enabled: true, margin: 0.1}}").unwrap();
+    let mut sim = scene.simulation().unwrap();
+    sim.run(|_| {});
+    assert!(
+        sim.events()
+            .iter()
+            .all(|e| e.kind != ipgsim::sim::EventKind::PlannerError),
+        "{:?}",
+        sim.events()
+    );
+    assert!(
+        sim.events().iter().all(|e| !e.kind.is_collision()),
+        "{:?}",
+        sim.events()
+    );
+    assert!(sim.metrics()[0].min_agent_clearance > 0.0);
+    let e =
+        with_planner("{type: ipg, hard_constraints: {outer: {outer_iterations: 0}}}").unwrap_err();
+    assert_eq!(
+        e.path, "agents[0].planner.hard_constraints.outer.outer_iterations",
+        "{e}"
+    );
+}

@@ -8,5 +8,7 @@ pub mod game;
 pub mod planner;
 pub mod reference;
 
-pub use game::{CostTerms, Game, GameAgent, InputBounds, ObstacleShape, ObstacleTerm, Walls};
+pub use game::{
+    CostTerms, Game, GameAgent, GameConstraints, InputBounds, ObstacleShape, ObstacleTerm, Walls,
+};
 pub use planner::{IpgConfig, IpgPlanner};

@@ -128,6 +128,11 @@ pub struct IpgConfig {
     /// weights make the last metre not worth a turn. 0 switches docking off. Default 1.0.
     #[serde(default = "d_arrival")]
     pub arrival_distance: f64,
+    /// Solve with hard constraints (pairs at least the sum of radii plus `margin` apart,
+    /// bodies `margin` clear of obstacles) by the augmented-Lagrangian outer loop, as the
+    /// paper's predecessor did. Off by default (several times slower).
+    #[serde(default)]
+    pub hard_constraints: HardConstraints,
     /// Brake when the chosen plan itself reaches into an obstacle within 3 steps (not in
     /// the paper). Default true.
     #[serde(default = "yes")]
@@ -224,6 +229,30 @@ impl Default for Conservative {
         Self {
             enabled: true,
             factor: 0.5,
+        }
+    }
+}
+
+/// Settings of the augmented-Lagrangian outer loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HardConstraints {
+    /// Default false.
+    pub enabled: bool,
+    /// Extra distance beyond touching (m). Default 0.05.
+    pub margin: f64,
+    pub outer: crate::ilqr::AugmentedSettings,
+}
+
+impl Default for HardConstraints {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            margin: 0.05,
+            outer: crate::ilqr::AugmentedSettings {
+                outer_iterations: 5,
+                ..Default::default()
+            },
         }
     }
 }
@@ -365,6 +394,13 @@ impl IpgConfig {
         nonneg("obstacle_margin", self.obstacle_margin)?;
         nonneg("bounds_weight", self.bounds_weight)?;
         nonneg("arrival_distance", self.arrival_distance)?;
+        nonneg("hard_constraints.margin", self.hard_constraints.margin)?;
+        if self.hard_constraints.outer.outer_iterations == 0 {
+            return Err(err(
+                "hard_constraints.outer.outer_iterations",
+                "must be at least 1",
+            ));
+        }
         self.solver
             .validate()
             .map_err(|(f, m)| err(&format!("solver.{f}"), m))?;
@@ -957,12 +993,24 @@ impl Planner for IpgPlanner {
         }
         let x0 = game.x0();
         let settings = self.cfg.solver;
+        let hard = self.cfg.hard_constraints.clone();
+        let r_max = radii.iter().copied().fold(0.0f64, f64::max);
+        let cons = super::GameConstraints {
+            game: &game,
+            pair_distance: 2.0 * r_max + hard.margin,
+            obstacle_distance: self.radius + hard.margin,
+        };
         let results: Vec<ilqr::Report> = self.workspaces[..inits.len()]
             .par_iter_mut()
             .zip(inits.par_iter())
             .map(|(ws, (_, u0))| {
                 ws.us.copy_from_slice(u0);
-                ilqr::solve(&game, &game, &x0, &settings, ws)
+                if hard.enabled {
+                    ilqr::solve_constrained(&game, &game, &cons, &x0, &settings, &hard.outer, ws)
+                        .inner
+                } else {
+                    ilqr::solve(&game, &game, &x0, &settings, ws)
+                }
             })
             .collect();
         // Cheapest collision-free solution; the cheapest of all if none is.

@@ -6,11 +6,17 @@
 //! Levenberg-Marquardt regularisation on `Q_uu`, and rolls out with a backtracking line
 //! search (alpha = 1, 1/2, ...) that accepts any decrease.
 //!
-//! Knows nothing of games or agents. Allocates only in [`Workspace::new`]; the
-//! Jacobians' zero pattern is exploited (the stacked unicycles of a game are sparse).
+//! Knows nothing of games or agents. [`solve`] allocates nothing (buffers live in a
+//! [`Workspace`]); the Jacobians' zero pattern is exploited (the stacked unicycles of a
+//! game are sparse). [`solve_constrained`] adds hard constraints by an augmented-Lagrangian
+//! outer loop.
 
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
+
+mod augmented;
+
+pub use augmented::{AugmentedReport, AugmentedSettings, Constraints, solve_constrained};
 
 use nalgebra::{DMatrix, DVector};
 
