@@ -93,6 +93,15 @@ pub enum AgentStatus {
 }
 
 impl AgentStatus {
+    /// The name used in files (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            AgentStatus::Active => "active",
+            AgentStatus::Reached => "reached",
+            AgentStatus::Frozen => "frozen",
+            AgentStatus::Removed => "removed",
+        }
+    }
     /// Still occupies space.
     pub fn is_present(self) -> bool {
         self != AgentStatus::Removed
@@ -154,6 +163,18 @@ pub enum EndReason {
     MaxSteps,
 }
 
+impl EndReason {
+    /// The name used in files (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            EndReason::AllDone => "all_done",
+            EndReason::Collision => "collision",
+            EndReason::PlannerError => "planner_error",
+            EndReason::MaxSteps => "max_steps",
+        }
+    }
+}
+
 /// Running per-agent measurements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AgentMetrics {
@@ -197,6 +218,17 @@ pub enum Outcome {
     Collided,
     /// Did not reach its goal before the episode ended.
     Timeout,
+}
+
+impl Outcome {
+    /// The name used in files (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Reached => "reached",
+            Outcome::Collided => "collided",
+            Outcome::Timeout => "timeout",
+        }
+    }
 }
 
 /// Surface-to-surface distance within which agent clearance is tracked (m).
@@ -643,4 +675,40 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
         .or_else(|| panic.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic payload".into());
     format!("planner panicked: {text}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn serialised<T: Serialize>(v: T) -> String {
+        serde_json::to_value(v)
+            .unwrap()
+            .as_str()
+            .unwrap()
+            .to_string()
+    }
+
+    #[test]
+    fn names_match_the_serialised_names() {
+        for s in [
+            AgentStatus::Active,
+            AgentStatus::Reached,
+            AgentStatus::Frozen,
+            AgentStatus::Removed,
+        ] {
+            assert_eq!(s.name(), serialised(s));
+        }
+        for e in [
+            EndReason::AllDone,
+            EndReason::Collision,
+            EndReason::PlannerError,
+            EndReason::MaxSteps,
+        ] {
+            assert_eq!(e.name(), serialised(e));
+        }
+        for o in [Outcome::Reached, Outcome::Collided, Outcome::Timeout] {
+            assert_eq!(o.name(), serialised(o));
+        }
+    }
 }

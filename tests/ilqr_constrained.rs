@@ -1,49 +1,8 @@
 //! The augmented-Lagrangian outer loop enforces hard constraints: on the reference game,
 //! a minimum distance between every pair of agents at every stage.
 
-use ipgsim::ilqr::{AugmentedSettings, Constraints, Settings, Workspace, solve, solve_constrained};
-use ipgsim::ipg::reference;
-use nalgebra::DMatrix;
-
-/// `c = d_min - |p_i - p_j| <= 0` for every pair.
-struct MinDistance {
-    n: usize,
-    d_min: f64,
-}
-
-impl MinDistance {
-    fn pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        (0..self.n).flat_map(move |i| (i + 1..self.n).map(move |j| (i, j)))
-    }
-}
-
-impl Constraints for MinDistance {
-    fn count(&self) -> usize {
-        self.n * (self.n - 1) / 2
-    }
-    fn values(&self, _: usize, x: &[f64], _: &[f64], c: &mut [f64]) {
-        for (k, (i, j)) in self.pairs().enumerate() {
-            c[k] = self.d_min - (x[4 * i] - x[4 * j]).hypot(x[4 * i + 1] - x[4 * j + 1]);
-        }
-    }
-    fn jacobians(
-        &self,
-        _: usize,
-        x: &[f64],
-        _: &[f64],
-        cx: &mut DMatrix<f64>,
-        _: &mut DMatrix<f64>,
-    ) {
-        for (k, (i, j)) in self.pairs().enumerate() {
-            let (dx, dy) = (x[4 * i] - x[4 * j], x[4 * i + 1] - x[4 * j + 1]);
-            let d = dx.hypot(dy).max(1e-9);
-            cx[(k, 4 * i)] = -dx / d;
-            cx[(k, 4 * i + 1)] = -dy / d;
-            cx[(k, 4 * j)] = dx / d;
-            cx[(k, 4 * j + 1)] = dy / d;
-        }
-    }
-}
+use ipgsim::ilqr::{AugmentedSettings, Settings, Workspace, solve, solve_constrained};
+use ipgsim::ipg::{GameConstraints, reference};
 
 fn closest_pair(xs: &[f64], n: usize, steps: usize) -> f64 {
     let nx = 4 * n;
@@ -74,7 +33,12 @@ fn hard_minimum_distance_on_the_reference_game() {
 
     // Demand more room than the soft penalty gives (stages 1..T: x_0 is fixed).
     let d_min = d_free + 0.2;
-    let cons = MinDistance { n: g.n(), d_min };
+    // Pair constraints only: the obstacle bound is set far out of reach.
+    let cons = GameConstraints {
+        game: g,
+        pair_distance: d_min,
+        obstacle_distance: -1e9,
+    };
     let initial = closest_pair(&x0, g.n(), 1);
     assert!(
         initial >= d_min,

@@ -156,7 +156,7 @@ fn d_arrival() -> f64 {
 }
 
 /// Several initialisations solved in parallel; the cheapest collision-free plan wins.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MultipleSolutions {
     /// Default true. Off: one solve from the previous plan (or zeros), as the
@@ -192,7 +192,7 @@ impl Default for MultipleSolutions {
 }
 
 /// d_safe from the slowest involved agent: small when traffic is slow.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdaptiveSafety {
     /// Default true.
@@ -215,7 +215,7 @@ impl Default for AdaptiveSafety {
 }
 
 /// Others' input limits shrunk: the ego expects no drastic moves from them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Conservative {
     /// Default true.
@@ -234,7 +234,7 @@ impl Default for Conservative {
 }
 
 /// Settings of the augmented-Lagrangian outer loop.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HardConstraints {
     /// Default false.
@@ -270,7 +270,7 @@ pub enum DeadlockStrategy {
 }
 
 /// Deadlock detection and resolution.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DeadlockConfig {
     /// Default true.
@@ -690,7 +690,7 @@ impl IpgPlanner {
 
     /// Watches progress and starts a resolution when ego and neighbours are stuck.
     fn update_deadlock(&mut self, obs: &Observation<'_>, neighbours: &[usize]) -> bool {
-        let d = self.cfg.deadlock.clone();
+        let d = self.cfg.deadlock;
         // Agents assumed to yield that move again get their real goals back.
         self.yielding.retain(|id, since| {
             let moving = obs
@@ -783,7 +783,7 @@ impl IpgPlanner {
         } else {
             ("zero", vec![0.0; t_len * nu])
         }];
-        let m = self.cfg.multiple_solutions.clone();
+        let m = self.cfg.multiple_solutions;
         // Far from everyone along the warm-started plan, the game is not yet an
         // interaction: one solve from the previous plan is as good as many.
         if !m.enabled || (have_warm && quiet(game, &inits[0].1, quiet_gap)) {
@@ -993,7 +993,7 @@ impl Planner for IpgPlanner {
         }
         let x0 = game.x0();
         let settings = self.cfg.solver;
-        let hard = self.cfg.hard_constraints.clone();
+        let hard = self.cfg.hard_constraints;
         let r_max = radii.iter().copied().fold(0.0f64, f64::max);
         let cons = super::GameConstraints {
             game: &game,
@@ -1100,10 +1100,12 @@ impl Planner for IpgPlanner {
             ("yielding_assumed".into(), self.yielding.len() as f64),
             ("safety_brake".into(), if guard { 1.0 } else { 0.0 }),
         ];
+        // e.g. "converged,from=warm" or "max_iterations,infeasible,from=left".
         plan.status = Some(format!(
-            "{}{}",
+            "{}{},from={}",
             report.status.name(),
-            if feasible { "" } else { ",infeasible" }
+            if feasible { "" } else { ",infeasible" },
+            inits[best].0
         ));
         Ok(plan)
     }

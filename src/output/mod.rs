@@ -117,10 +117,7 @@ impl TrajectoryRecorder {
             }
             if let Some(f) = &mut self.csv {
                 let vel = s.velocity();
-                let status = serde_json::to_value(w.status[i])
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default();
+                let status = w.status[i].name();
                 writeln!(
                     f,
                     "{},{},{},{},{},{},{},{},{},{},{}",
@@ -259,10 +256,7 @@ impl EpisodeReport {
                 a.id.to_string(),
                 a.name.clone(),
                 a.planner.clone(),
-                serde_json::to_value(a.outcome)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default(),
+                a.outcome.name().to_string(),
                 opt(a.time_to_goal, 1),
                 format!("{:.2}", a.path_length),
                 opt(a.min_clearance, 3),
@@ -286,10 +280,7 @@ impl EpisodeReport {
             "{} steps ({:.1} s), ended: {}, collision events: {collisions}\n",
             self.steps,
             self.time,
-            serde_json::to_value(self.end_reason)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default()
+            self.end_reason.name()
         ));
         out
     }

@@ -234,10 +234,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
         ly + 9.0,
         esc(&report.scene),
         report.steps,
-        serde_json::to_value(report.end_reason)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default()
+        report.end_reason.name()
     );
     s.push_str("</svg>\n");
     s
