@@ -8,7 +8,9 @@
 //!
 //! Knows nothing of games or agents. [`solve`] allocates nothing (buffers live in a
 //! [`Workspace`]); the Jacobians' zero pattern is exploited (the stacked unicycles of a
-//! game are sparse). [`solve_constrained`] adds hard constraints by an augmented-Lagrangian
+//! game are sparse, see [`Dynamics::jacobian_nonzeros`]), the backward pass works on
+//! contiguous columns, is specialised for the common sizes and compiled also for AVX2
+//! (chosen at run time, same bits: no fused multiply-add, no reassociation). [`solve_constrained`] adds hard constraints by an augmented-Lagrangian
 //! outer loop.
 
 // Index loops mirror the matrix formulas they implement.
@@ -28,6 +30,18 @@ pub trait Dynamics {
     fn step(&self, x: &[f64], u: &[f64], next: &mut [f64]);
     /// Writes `df/dx` (`nx x nx`) and `df/du` (`nx x nu`) into zeroed matrices.
     fn jacobians(&self, x: &[f64], u: &[f64], fx: &mut DMatrix<f64>, fu: &mut DMatrix<f64>);
+    /// Optionally pushes the Jacobians' nonzeros `(row, col, value)` in column-major order
+    /// into the (cleared) lists and returns true; the default returns false and the solver
+    /// scans [`Dynamics::jacobians`] instead. Sparse systems skip the dense pass this way.
+    fn jacobian_nonzeros(
+        &self,
+        _x: &[f64],
+        _u: &[f64],
+        _fx: &mut Vec<(usize, usize, f64)>,
+        _fu: &mut Vec<(usize, usize, f64)>,
+    ) -> bool {
+        false
+    }
 }
 
 /// Derivatives of a stage cost at one `(x, u)`; buffers arrive zeroed.
@@ -158,7 +172,8 @@ pub struct Workspace {
     new_xs: Vec<f64>,
     new_us: Vec<f64>,
     gains_k: Vec<f64>,
-    gains_kk: Vec<DMatrix<f64>>,
+    /// Feedback gains `K_t'` (`nx x nu`, column-major), flattened over t.
+    gains_kt: Vec<f64>,
     fx: DMatrix<f64>,
     fu: DMatrix<f64>,
     nz_fx: Vec<(usize, usize, f64)>,
@@ -174,10 +189,10 @@ pub struct Workspace {
     vg: DMatrix<f64>,
     qxx: DMatrix<f64>,
     quu: DMatrix<f64>,
-    qux: DMatrix<f64>,
+    vft: DMatrix<f64>,
+    quxt: DMatrix<f64>,
     chol: DMatrix<f64>,
-    m: DMatrix<f64>,
-    w: Vec<f64>,
+    pt: DMatrix<f64>,
     dx: Vec<f64>,
 }
 
@@ -193,7 +208,7 @@ impl Workspace {
             new_xs: vec![0.0; (horizon + 1) * nx],
             new_us: vec![0.0; horizon * nu],
             gains_k: vec![0.0; horizon * nu],
-            gains_kk: (0..horizon).map(|_| z(nu, nx)).collect(),
+            gains_kt: vec![0.0; horizon * nx * nu],
             fx: z(nx, nx),
             fu: z(nx, nu),
             nz_fx: Vec::with_capacity(nx * nx),
@@ -215,10 +230,10 @@ impl Workspace {
             vg: z(nx, nu),
             qxx: z(nx, nx),
             quu: z(nu, nu),
-            qux: z(nu, nx),
+            vft: z(nx, nx),
+            quxt: z(nx, nu),
             chol: z(nu, nu),
-            m: z(nu, nx),
-            w: vec![0.0; nu],
+            pt: z(nx, nu),
             dx: vec![0.0; nx],
         }
     }
@@ -346,7 +361,8 @@ pub fn solve<D: Dynamics, C: Cost>(
     report
 }
 
-fn nonzeros(m: &DMatrix<f64>, out: &mut Vec<(usize, usize, f64)>) {
+/// The nonzeros of `m` in column-major order.
+pub fn nonzeros(m: &DMatrix<f64>, out: &mut Vec<(usize, usize, f64)>) {
     out.clear();
     for c in 0..m.ncols() {
         for r in 0..m.nrows() {
@@ -358,40 +374,78 @@ fn nonzeros(m: &DMatrix<f64>, out: &mut Vec<(usize, usize, f64)>) {
     }
 }
 
+/// `y += a * x` on equal-length slices (the inner kernel of the backward pass; contiguous so
+/// that it vectorises).
+#[inline(always)]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (o, xi) in y.iter_mut().zip(x) {
+        *o += a * xi;
+    }
+}
+
 /// One backward pass: gains into the workspace; returns the norm of dJ/dU, or `None`
 /// when the regularised Q_uu is not positive definite.
+///
+/// Layout: every `nx x nu` quantity (Q_ux', K', M') is stored transposed, column-major, so
+/// that the O(nx^2 nu) work is contiguous AXPYs over columns of length `nx`.
 fn backward<D: Dynamics, C: Cost>(
     dynamics: &D,
     cost: &C,
     ws: &mut Workspace,
     mu: f64,
 ) -> Option<f64> {
-    let (nx, nu, horizon) = (ws.nx, ws.nu, ws.horizon);
-    ws.vx.fill(0.0);
-    ws.vxx.fill(0.0);
+    // Compile-time sizes for the games' common shapes (1-4 unicycles) let the compiler
+    // unroll and vectorise the short kernels; other sizes take the general path.
+    match (ws.nx, ws.nu) {
+        (4, 2) => backward_sized::<4, 2, D, C>(dynamics, cost, ws, mu),
+        (8, 4) => backward_sized::<8, 4, D, C>(dynamics, cost, ws, mu),
+        (12, 6) => backward_sized::<12, 6, D, C>(dynamics, cost, ws, mu),
+        (16, 8) => backward_sized::<16, 8, D, C>(dynamics, cost, ws, mu),
+        _ => backward_sized::<0, 0, D, C>(dynamics, cost, ws, mu),
+    }
+}
+
+/// [`backward`] with `nx = NX`, `nu = NU` known at compile time (`0, 0`: read from `ws`).
+/// Compiled also for AVX2 and chosen at run time: the kernels are elementwise (no
+/// reassociation, no fused multiply-add), so every version gives the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2", "aarch64+neon"))]
+fn backward_sized<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    ws: &mut Workspace,
+    mu: f64,
+) -> Option<f64> {
+    let (nx, nu) = if NX == 0 { (ws.nx, ws.nu) } else { (NX, NU) };
+    let horizon = ws.horizon;
+    ws.vx.as_mut_slice().fill(0.0);
+    ws.vxx.as_mut_slice().fill(0.0);
     cost.terminal_derivatives(&ws.xs[horizon * nx..], &mut ws.vx, &mut ws.vxx);
-    ws.lam.copy_from(&ws.vx);
+    ws.lam.as_mut_slice().copy_from_slice(ws.vx.as_slice());
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
         let x = &ws.xs[t * nx..(t + 1) * nx];
         let u = &ws.us[t * nu..(t + 1) * nu];
-        ws.fx.fill(0.0);
-        ws.fu.fill(0.0);
-        dynamics.jacobians(x, u, &mut ws.fx, &mut ws.fu);
-        nonzeros(&ws.fx, &mut ws.nz_fx);
-        nonzeros(&ws.fu, &mut ws.nz_fu);
+        ws.nz_fx.clear();
+        ws.nz_fu.clear();
+        if !dynamics.jacobian_nonzeros(x, u, &mut ws.nz_fx, &mut ws.nz_fu) {
+            ws.fx.as_mut_slice().fill(0.0);
+            ws.fu.as_mut_slice().fill(0.0);
+            dynamics.jacobians(x, u, &mut ws.fx, &mut ws.fu);
+            nonzeros(&ws.fx, &mut ws.nz_fx);
+            nonzeros(&ws.fu, &mut ws.nz_fu);
+        }
         let d = &mut ws.d;
-        d.lx.fill(0.0);
-        d.lu.fill(0.0);
-        d.lxx.fill(0.0);
-        d.luu.fill(0.0);
-        d.lux.fill(0.0);
+        d.lx.as_mut_slice().fill(0.0);
+        d.lu.as_mut_slice().fill(0.0);
+        d.lxx.as_mut_slice().fill(0.0);
+        d.luu.as_mut_slice().fill(0.0);
+        d.lux.as_mut_slice().fill(0.0);
         cost.stage_derivatives(t, x, u, d);
 
         // Costate of the exact gradient: lam_t = lx + fx' lam_{t+1}; g_t = lu + fu' lam_{t+1}.
         std::mem::swap(&mut ws.lam, &mut ws.lam_next);
-        ws.lam.copy_from(&d.lx);
-        ws.qu.copy_from(&d.lu); // temporarily the gradient
+        ws.lam.as_mut_slice().copy_from_slice(d.lx.as_slice());
+        ws.qu.as_mut_slice().copy_from_slice(d.lu.as_slice()); // temporarily the gradient
         for &(r, c, v) in &ws.nz_fx {
             ws.lam[c] += v * ws.lam_next[r];
         }
@@ -401,53 +455,59 @@ fn backward<D: Dynamics, C: Cost>(
         grad2 += ws.qu.norm_squared();
 
         // Q-function expansion around the current trajectory.
-        ws.qx.copy_from(&d.lx);
-        ws.qu.copy_from(&d.lu);
+        ws.qx.as_mut_slice().copy_from_slice(d.lx.as_slice());
+        ws.qu.as_mut_slice().copy_from_slice(d.lu.as_slice());
         for &(r, c, v) in &ws.nz_fx {
             ws.qx[c] += v * ws.vx[r];
         }
         for &(r, c, v) in &ws.nz_fu {
             ws.qu[c] += v * ws.vx[r];
         }
-        // Dense products over the Jacobians' nonzeros, on column-major slices:
-        // VF = Vxx fx, VG = Vxx fu (Vxx is symmetric: its column r is its row r).
+        // VF = Vxx fx and VG = Vxx fu, column by column (Vxx symmetric: column r = row r);
+        // then VF' = fx' Vxx, whose columns build Qxx = fx' Vxx fx and Qux' = fx' Vxx fu.
         let vxx = ws.vxx.as_slice();
         let vf = ws.vf.as_mut_slice();
         vf.fill(0.0);
         for &(r, c, v) in &ws.nz_fx {
-            for (o, a) in vf[c * nx..(c + 1) * nx]
-                .iter_mut()
-                .zip(&vxx[r * nx..(r + 1) * nx])
-            {
-                *o += a * v;
-            }
+            axpy(v, &vxx[r * nx..(r + 1) * nx], &mut vf[c * nx..(c + 1) * nx]);
         }
         let vg = ws.vg.as_mut_slice();
         vg.fill(0.0);
         for &(r, c, v) in &ws.nz_fu {
-            for (o, a) in vg[c * nx..(c + 1) * nx]
-                .iter_mut()
-                .zip(&vxx[r * nx..(r + 1) * nx])
-            {
-                *o += a * v;
+            axpy(v, &vxx[r * nx..(r + 1) * nx], &mut vg[c * nx..(c + 1) * nx]);
+        }
+        let vft = ws.vft.as_mut_slice();
+        for j in 0..nx {
+            for i in 0..nx {
+                vft[i + j * nx] = vf[j + i * nx];
             }
         }
-        // Qxx = lxx + fx' VF; Quu = luu + fu' VG; Qux = lux + fu' VF (rows: stride nrows).
-        ws.qxx.copy_from(&d.lxx);
+        ws.qxx.as_mut_slice().copy_from_slice(d.lxx.as_slice());
         let qxx = ws.qxx.as_mut_slice();
         for &(r, c, v) in &ws.nz_fx {
-            for (o, a) in qxx[c..]
-                .iter_mut()
-                .step_by(nx)
-                .zip(vf[r..].iter().step_by(nx))
-            {
-                *o += v * a;
+            axpy(
+                v,
+                &vft[r * nx..(r + 1) * nx],
+                &mut qxx[c * nx..(c + 1) * nx],
+            );
+        }
+        let quxt = ws.quxt.as_mut_slice();
+        let lux = d.lux.as_slice();
+        for l in 0..nu {
+            for i in 0..nx {
+                quxt[i + l * nx] = lux[l + i * nu];
             }
         }
-        ws.quu.copy_from(&d.luu);
-        ws.qux.copy_from(&d.lux);
+        for &(r, c, v) in &ws.nz_fu {
+            axpy(
+                v,
+                &vft[r * nx..(r + 1) * nx],
+                &mut quxt[c * nx..(c + 1) * nx],
+            );
+        }
+        // Quu = luu + fu' VG (nu x nu, small).
+        ws.quu.as_mut_slice().copy_from_slice(d.luu.as_slice());
         let quu = ws.quu.as_mut_slice();
-        let qux = ws.qux.as_mut_slice();
         for &(r, c, v) in &ws.nz_fu {
             for (o, a) in quu[c..]
                 .iter_mut()
@@ -456,17 +516,10 @@ fn backward<D: Dynamics, C: Cost>(
             {
                 *o += v * a;
             }
-            for (o, a) in qux[c..]
-                .iter_mut()
-                .step_by(nu)
-                .zip(vf[r..].iter().step_by(nx))
-            {
-                *o += v * a;
-            }
         }
 
-        // Gains: solve (Q_uu + mu I) [k K] = -[Q_u Q_ux].
-        ws.chol.copy_from(&ws.quu);
+        // Gains: solve (Q_uu + mu I) [k K] = -[Q_u Q_ux] with the Cholesky factor L.
+        ws.chol.as_mut_slice().copy_from_slice(ws.quu.as_slice());
         for i in 0..nu {
             ws.chol[(i, i)] += mu;
         }
@@ -478,53 +531,62 @@ fn backward<D: Dynamics, C: Cost>(
             k[i] = -ws.qu[i];
         }
         cholesky_solve(&ws.chol, k);
-        let kk = ws.gains_kk[t].as_mut_slice();
-        for (col, q) in kk
-            .chunks_exact_mut(nu)
-            .zip(ws.qux.as_slice().chunks_exact(nu))
-        {
-            for (o, a) in col.iter_mut().zip(q) {
-                *o = -a;
-            }
-            cholesky_solve(&ws.chol, col);
+        // K' (nx x nu): row i of K is column i of K'; substitution on whole columns.
+        let l = ws.chol.as_slice();
+        let kt = &mut ws.gains_kt[t * nx * nu..(t + 1) * nx * nu];
+        for (o, a) in kt.iter_mut().zip(ws.quxt.as_slice()) {
+            *o = -a;
         }
-        let kk = ws.gains_kk[t].as_slice();
+        for i in 0..nu {
+            let (done, rest) = kt.split_at_mut(i * nx);
+            let col = &mut rest[..nx];
+            for kk in 0..i {
+                axpy(-l[i + kk * nu], &done[kk * nx..(kk + 1) * nx], col);
+            }
+            let inv = 1.0 / l[i + i * nu];
+            col.iter_mut().for_each(|c| *c *= inv);
+        }
+        for i in (0..nu).rev() {
+            let (head, tail) = kt.split_at_mut((i + 1) * nx);
+            let col = &mut head[i * nx..];
+            for kk in i + 1..nu {
+                let off = (kk - i - 1) * nx;
+                axpy(-l[kk + i * nu], &tail[off..off + nx], col);
+            }
+            let inv = 1.0 / l[i + i * nu];
+            col.iter_mut().for_each(|c| *c *= inv);
+        }
+        let kt = &ws.gains_kt[t * nx * nu..(t + 1) * nx * nu];
         let k = &ws.gains_k[t * nu..(t + 1) * nu];
-        let quu = ws.quu.as_slice();
-        let qux = ws.qux.as_slice();
 
-        // Value function: Vx = Qx + K'(Quu k + Qu) + Qux' k;
-        // Vxx = Qxx + K'(Quu K + Qux) + Qux' K, with M = Quu K + Qux (nu x nx).
-        let m = ws.m.as_mut_slice();
-        m.copy_from_slice(qux);
-        for (mcol, kcol) in m.chunks_exact_mut(nu).zip(kk.chunks_exact(nu)) {
-            for (l, &kl) in kcol.iter().enumerate() {
-                for (o, a) in mcol.iter_mut().zip(&quu[l * nu..(l + 1) * nu]) {
-                    *o += a * kl;
-                }
-            }
+        // Value function. With S = Quu + mu I, k = -S^-1 Qu and K = -S^-1 Qux, the exact
+        // expansion Vx = Qx + K'Quu k + K'Qu + Qux'k, Vxx = Qxx + K'Quu K + K'Qux + Qux'K
+        // simplifies (Quu k + Qu = -mu k, Quu K + Qux = -mu K) to
+        // Vx = Qx + P k, Vxx = Qxx + P K with P = Qux' - mu K'.
+        let p = ws.pt.as_mut_slice();
+        for (o, (q, kv)) in p.iter_mut().zip(ws.quxt.as_slice().iter().zip(kt)) {
+            *o = q - mu * kv;
         }
-        let w = &mut ws.w;
-        w.copy_from_slice(ws.qu.as_slice());
-        for (l, &kl) in k.iter().enumerate() {
-            for (o, a) in w.iter_mut().zip(&quu[l * nu..(l + 1) * nu]) {
-                *o += a * kl;
-            }
+        let p = ws.pt.as_slice();
+        ws.vx.as_mut_slice().copy_from_slice(ws.qx.as_slice());
+        let vx = ws.vx.as_mut_slice();
+        for c in 0..nu {
+            axpy(k[c], &p[c * nx..(c + 1) * nx], vx);
         }
-        for j in 0..nx {
-            let (kcol, qcol) = (&kk[j * nu..(j + 1) * nu], &qux[j * nu..(j + 1) * nu]);
-            ws.vx[j] = ws.qx[j] + dot(kcol, w) + dot(qcol, k);
-        }
-        let m = ws.m.as_slice();
+        // Upper triangle column by column (rows 0..=j), then mirrored: exactly symmetric.
         let qxx = ws.qxx.as_slice();
         let vxx = ws.vxx.as_mut_slice();
         for j in 0..nx {
-            let (kj, mj) = (&kk[j * nu..(j + 1) * nu], &m[j * nu..(j + 1) * nu]);
-            for i in 0..=j {
-                let (ki, qi) = (&kk[i * nu..(i + 1) * nu], &qux[i * nu..(i + 1) * nu]);
-                let s = qxx[i + j * nx] + dot(ki, mj) + dot(qi, kj);
-                vxx[i + j * nx] = s;
-                vxx[j + i * nx] = s;
+            let col = &mut vxx[j * nx..j * nx + j + 1];
+            col.copy_from_slice(&qxx[j * nx..j * nx + j + 1]);
+            for c in 0..nu {
+                let base = c * nx;
+                axpy(kt[j + base], &p[base..base + j + 1], col);
+            }
+        }
+        for j in 0..nx {
+            for i in 0..j {
+                vxx[j + i * nx] = vxx[i + j * nx];
             }
         }
     }
@@ -552,14 +614,12 @@ fn forward<D: Dynamics, C: Cost>(
         for i in 0..nx {
             ws.dx[i] = x[i] - ws.xs[t * nx + i];
         }
-        let kk = &ws.gains_kk[t];
+        let kt = &ws.gains_kt[t * nx * nu..(t + 1) * nx * nu];
         let u = &mut ws.new_us[t * nu..(t + 1) * nu];
         for i in 0..nu {
-            let mut s = ws.us[t * nu + i] + alpha * ws.gains_k[t * nu + i];
-            for j in 0..nx {
-                s += kk[(i, j)] * ws.dx[j];
-            }
-            u[i] = s;
+            u[i] = ws.us[t * nu + i]
+                + alpha * ws.gains_k[t * nu + i]
+                + dot(&kt[i * nx..(i + 1) * nx], &ws.dx);
         }
         j += cost.stage(t, x, u);
         dynamics.step(x, u, &mut rest[..nx]);

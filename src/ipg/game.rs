@@ -375,6 +375,39 @@ impl Dynamics for Game {
             fu[(o + 3, 2 * i)] = dt;
         }
     }
+
+    fn jacobian_nonzeros(
+        &self,
+        x: &[f64],
+        _u: &[f64],
+        fx: &mut Vec<(usize, usize, f64)>,
+        fu: &mut Vec<(usize, usize, f64)>,
+    ) -> bool {
+        let dt = self.dt;
+        let mut push = |r: usize, c: usize, v: f64| {
+            if v != 0.0 {
+                fx.push((r, c, v));
+            }
+        };
+        for i in 0..self.n() {
+            let o = 4 * i;
+            let (th, v) = (x[o + 2], x[o + 3]);
+            let (s, c) = th.sin_cos();
+            push(o, o, 1.0);
+            push(o + 1, o + 1, 1.0);
+            push(o, o + 2, -dt * v * s);
+            push(o + 1, o + 2, dt * v * c);
+            push(o + 2, o + 2, 1.0);
+            push(o, o + 3, dt * c);
+            push(o + 1, o + 3, dt * s);
+            push(o + 3, o + 3, 1.0);
+            if dt != 0.0 {
+                fu.push((o + 3, 2 * i, dt));
+                fu.push((o + 2, 2 * i + 1, dt));
+            }
+        }
+        true
+    }
 }
 
 impl Cost for Game {
@@ -706,6 +739,25 @@ mod tests {
             full.clone().symmetric_eigen().eigenvalues.min() > -1e-9,
             "{name}: PSD"
         );
+    }
+
+    #[test]
+    fn sparse_jacobians_equal_the_dense_ones() {
+        use crate::ilqr::{Dynamics, nonzeros};
+        let g = base();
+        let x = g.x0();
+        let u: Vec<f64> = (0..2 * g.n()).map(|k| 0.1 * k as f64 - 0.3).collect();
+        let (nx, nu) = (g.state_dim(), g.control_dim());
+        let (mut fx, mut fu) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nu));
+        g.jacobians(&x, &u, &mut fx, &mut fu);
+        let (mut dense_x, mut dense_u) = (Vec::new(), Vec::new());
+        nonzeros(&fx, &mut dense_x);
+        nonzeros(&fu, &mut dense_u);
+        let (mut sx, mut su) = (Vec::new(), Vec::new());
+        assert!(g.jacobian_nonzeros(&x, &u, &mut sx, &mut su));
+        assert_eq!(sx, dense_x);
+        assert_eq!(su, dense_u);
+        assert!(sx.len() > nx, "the heading/speed couplings are present");
     }
 
     #[test]
