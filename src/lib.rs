@@ -27,6 +27,7 @@ pub mod geometry;
 pub mod ilqr;
 pub mod ipg;
 pub mod map;
+pub mod orca;
 pub mod output;
 pub mod planner;
 pub mod route;

@@ -1,0 +1,426 @@
+//! ORCA half-planes (van den Berg et al. 2011), built as the reference library RVO2 builds
+//! them. A pure function of one agent's view: unit-testable on its own.
+//!
+//! A [`Line`] admits the velocities `v` with `det(direction, point - v) <= 0`, i.e. the
+//! half-plane to the left of `direction` through `point`.
+
+use crate::geometry::Vec2;
+use crate::map::Map;
+
+/// Below this, directions count as parallel (RVO2's `RVO_EPSILON`).
+pub const EPSILON: f64 = 1e-5;
+
+/// A directed line; the admissible side is its left.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Line {
+    pub point: Vec2,
+    /// Unit length.
+    pub direction: Vec2,
+}
+
+impl Line {
+    /// How far `v` lies on the wrong (right) side (m/s); <= 0 when admissible.
+    pub fn violation(&self, v: Vec2) -> f64 {
+        det(self.direction, self.point - v)
+    }
+}
+
+/// `a.x b.y - a.y b.x`.
+#[inline]
+pub fn det(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// A disc-shaped body: an agent or a circular obstacle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub position: Vec2,
+    pub velocity: Vec2,
+    pub radius: f64,
+}
+
+/// The time constants of the lines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Horizons {
+    /// Agents (s), > 0.
+    pub agents: f64,
+    /// Obstacles (s), > 0.
+    pub obstacles: f64,
+    /// Simulation step (s): the horizon of the already-colliding case.
+    pub step: f64,
+}
+
+/// One vertex of an obstacle polygon, linked to its neighbours (RVO2's `Obstacle`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vertex {
+    pub point: Vec2,
+    /// Unit direction to the next vertex.
+    pub unit_dir: Vec2,
+    pub next: usize,
+    pub prev: usize,
+    /// Convex corner (always true for a two-vertex segment).
+    pub convex: bool,
+}
+
+/// The static obstacles as ORCA sees them: polygon vertex chains (counter-clockwise around
+/// solid obstacles, clockwise for an enclosing boundary) and discs.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Obstacles {
+    pub vertices: Vec<Vertex>,
+    /// Circular obstacles, treated as static agents with full responsibility.
+    pub discs: Vec<(Vec2, f64)>,
+}
+
+impl Obstacles {
+    /// The map's obstacles: rectangles and polygons as counter-clockwise polygons, circles as
+    /// discs, and a finite boundary as a clockwise polygon that keeps agents inside.
+    pub fn from_map(map: &Map) -> Self {
+        let mut o = Self::default();
+        for ob in &map.obstacles {
+            match ob.shape() {
+                crate::geometry::Shape::Circle { center, radius } => {
+                    o.discs.push((Vec2::new(center[0], center[1]), *radius));
+                }
+                s => {
+                    if let Some(v) = s.polygon_vertices() {
+                        o.add_polygon(&v);
+                    }
+                }
+            }
+        }
+        let b = map.boundary;
+        if b.min.iter().chain(b.max.iter()).all(|c| c.is_finite()) {
+            let (x0, y0, x1, y1) = (b.min[0], b.min[1], b.max[0], b.max[1]);
+            // Clockwise, so that the inside is on each edge's outer (right) side, as the
+            // outside is for a solid counter-clockwise polygon.
+            o.add_polygon(&[
+                Vec2::new(x0, y0),
+                Vec2::new(x0, y1),
+                Vec2::new(x1, y1),
+                Vec2::new(x1, y0),
+            ]);
+        }
+        o
+    }
+
+    /// Adds a closed polygon (two points: a segment). Counter-clockwise order makes it
+    /// solid; clockwise makes it an enclosure.
+    pub fn add_polygon(&mut self, points: &[Vec2]) {
+        let n = points.len();
+        if n < 2 {
+            return;
+        }
+        let base = self.vertices.len();
+        for (i, &p) in points.iter().enumerate() {
+            let next = points[(i + 1) % n];
+            let prev = points[(i + n - 1) % n];
+            let d = next - p;
+            let len = d.norm();
+            self.vertices.push(Vertex {
+                point: p,
+                unit_dir: if len > 0.0 { d / len } else { Vec2::zeros() },
+                next: base + (i + 1) % n,
+                prev: base + (i + n - 1) % n,
+                // RVO2: convex when `next` is not right of the edge prev -> p.
+                convex: n == 2 || left_of(prev, p, next) >= 0.0,
+            });
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vertices.is_empty() && self.discs.is_empty()
+    }
+}
+
+/// Positive when `c` lies left of the directed line `a -> b`.
+fn left_of(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    det(a - c, b - a)
+}
+
+fn dist_sq_point_segment(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    let ab = b - a;
+    let r = (c - a).dot(&ab) / ab.norm_squared();
+    if r < 0.0 {
+        (c - a).norm_squared()
+    } else if r > 1.0 {
+        (c - b).norm_squared()
+    } else {
+        (c - (a + r * ab)).norm_squared()
+    }
+}
+
+/// The obstacle edges (index of their first vertex) an agent at `p` must consider: it is
+/// on their outer side and within `range` (m), nearest first (stable for ties).
+pub fn obstacle_neighbours(obstacles: &Obstacles, p: Vec2, range: f64, out: &mut Vec<usize>) {
+    out.clear();
+    let range_sq = range * range;
+    let mut found: Vec<(f64, usize)> = Vec::new();
+    for (i, v) in obstacles.vertices.iter().enumerate() {
+        let q = obstacles.vertices[v.next].point;
+        if left_of(v.point, q, p) >= 0.0 {
+            continue; // inside or behind this edge: it cannot be seen
+        }
+        let d = dist_sq_point_segment(v.point, q, p);
+        if d < range_sq {
+            found.push((d, i));
+        }
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out.extend(found.into_iter().map(|(_, i)| i));
+}
+
+/// Appends the ORCA lines of `ego`: polygon edges (`edges`, from [`obstacle_neighbours`])
+/// and discs first, then one line per neighbour. Returns the number of obstacle lines.
+///
+/// Obstacles are static and take full responsibility; each neighbour takes half.
+pub fn build_lines(
+    ego: &Body,
+    obstacles: &Obstacles,
+    edges: &[usize],
+    neighbours: &[Body],
+    h: &Horizons,
+    out: &mut Vec<Line>,
+) -> usize {
+    out.clear();
+    let inv_obst = 1.0 / h.obstacles;
+    for &e in edges {
+        if let Some(line) = edge_line(ego, obstacles, e, inv_obst, out) {
+            out.push(line);
+        }
+    }
+    for &(c, r) in &obstacles.discs {
+        let disc = Body {
+            position: c,
+            velocity: Vec2::zeros(),
+            radius: r,
+        };
+        out.push(pair_line(ego, &disc, 1.0 / h.obstacles, 1.0 / h.step, 1.0));
+    }
+    let n_obst = out.len();
+    for o in neighbours {
+        out.push(pair_line(ego, o, 1.0 / h.agents, 1.0 / h.step, 0.5));
+    }
+    n_obst
+}
+
+/// The line of `ego` against a moving disc `other`, taking `share` of the avoidance.
+pub fn pair_line(ego: &Body, other: &Body, inv_horizon: f64, inv_step: f64, share: f64) -> Line {
+    let rel_pos = other.position - ego.position;
+    let rel_vel = ego.velocity - other.velocity;
+    let dist_sq = rel_pos.norm_squared();
+    let r = ego.radius + other.radius;
+    let r_sq = r * r;
+    let (direction, u);
+    if dist_sq > r_sq {
+        // w: from the cut-off circle's centre to the relative velocity.
+        let w = rel_vel - inv_horizon * rel_pos;
+        let w_len_sq = w.norm_squared();
+        let dot1 = w.dot(&rel_pos);
+        if dot1 < 0.0 && dot1 * dot1 > r_sq * w_len_sq {
+            // Nearest boundary point is on the cut-off circle.
+            let w_len = w_len_sq.sqrt();
+            let unit_w = w / w_len;
+            direction = Vec2::new(unit_w.y, -unit_w.x);
+            u = (r * inv_horizon - w_len) * unit_w;
+        } else {
+            // On one of the cone's legs.
+            let leg = (dist_sq - r_sq).sqrt();
+            direction = if det(rel_pos, w) > 0.0 {
+                Vec2::new(
+                    rel_pos.x * leg - rel_pos.y * r,
+                    rel_pos.x * r + rel_pos.y * leg,
+                ) / dist_sq
+            } else {
+                -Vec2::new(
+                    rel_pos.x * leg + rel_pos.y * r,
+                    -rel_pos.x * r + rel_pos.y * leg,
+                ) / dist_sq
+            };
+            u = rel_vel.dot(&direction) * direction - rel_vel;
+        }
+    } else {
+        // Already overlapping: get apart within one step.
+        let w = rel_vel - inv_step * rel_pos;
+        let w_len = w.norm();
+        let unit_w = w / w_len;
+        direction = Vec2::new(unit_w.y, -unit_w.x);
+        u = (r * inv_step - w_len) * unit_w;
+    }
+    Line {
+        point: ego.velocity + share * u,
+        direction,
+    }
+}
+
+fn normalize(v: Vec2) -> Vec2 {
+    v / v.norm()
+}
+
+/// The line for obstacle edge `e` (first vertex index), or `None` when the edge needs
+/// none (already covered by earlier lines, non-convex corner, foreign leg).
+fn edge_line(
+    ego: &Body,
+    obstacles: &Obstacles,
+    e: usize,
+    inv_obst: f64,
+    lines: &[Line],
+) -> Option<Line> {
+    let verts = &obstacles.vertices;
+    let mut v1 = &verts[e];
+    let mut v2 = &verts[v1.next];
+    let (pos, vel, radius) = (ego.position, ego.velocity, ego.radius);
+    let rel1 = v1.point - pos;
+    let rel2 = v2.point - pos;
+
+    // Already covered by an earlier obstacle line (both cut-off points beyond it)?
+    let covered = lines.iter().any(|l| {
+        det(inv_obst * rel1 - l.point, l.direction) - inv_obst * radius >= -EPSILON
+            && det(inv_obst * rel2 - l.point, l.direction) - inv_obst * radius >= -EPSILON
+    });
+    if covered {
+        return None;
+    }
+
+    let dist_sq1 = rel1.norm_squared();
+    let dist_sq2 = rel2.norm_squared();
+    let radius_sq = radius * radius;
+    let edge = v2.point - v1.point;
+    let s = (-rel1).dot(&edge) / edge.norm_squared();
+    let dist_sq_line = (-rel1 - s * edge).norm_squared();
+    let origin = Vec2::zeros();
+
+    // Colliding with the edge or a corner: stop moving into it.
+    if s < 0.0 && dist_sq1 <= radius_sq {
+        return v1.convex.then(|| Line {
+            point: origin,
+            direction: normalize(Vec2::new(-rel1.y, rel1.x)),
+        });
+    }
+    if s > 1.0 && dist_sq2 <= radius_sq {
+        // The next edge handles a non-convex corner or one seen from its side.
+        return (v2.convex && det(rel2, v2.unit_dir) >= 0.0).then(|| Line {
+            point: origin,
+            direction: normalize(Vec2::new(-rel2.y, rel2.x)),
+        });
+    }
+    if (0.0..=1.0).contains(&s) && dist_sq_line <= radius_sq {
+        return Some(Line {
+            point: origin,
+            direction: -v1.unit_dir,
+        });
+    }
+
+    // No collision: the legs of the truncated cone. Seen obliquely, both legs can come
+    // from one vertex; at a non-convex corner a leg extends the cut-off line.
+    let leg_left = |rel: Vec2, d_sq: f64| {
+        let leg = (d_sq - radius_sq).sqrt();
+        Vec2::new(
+            rel.x * leg - rel.y * radius,
+            rel.x * radius + rel.y * leg,
+        ) / d_sq
+    };
+    let leg_right = |rel: Vec2, d_sq: f64| {
+        let leg = (d_sq - radius_sq).sqrt();
+        Vec2::new(
+            rel.x * leg + rel.y * radius,
+            -rel.x * radius + rel.y * leg,
+        ) / d_sq
+    };
+    let (mut left_dir, mut right_dir);
+    if s < 0.0 && dist_sq_line <= radius_sq {
+        if !v1.convex {
+            return None;
+        }
+        v2 = v1;
+        left_dir = leg_left(rel1, dist_sq1);
+        right_dir = leg_right(rel1, dist_sq1);
+    } else if s > 1.0 && dist_sq_line <= radius_sq {
+        if !v2.convex {
+            return None;
+        }
+        v1 = v2;
+        left_dir = leg_left(rel2, dist_sq2);
+        right_dir = leg_right(rel2, dist_sq2);
+    } else {
+        left_dir = if v1.convex {
+            leg_left(rel1, dist_sq1)
+        } else {
+            -v1.unit_dir
+        };
+        right_dir = if v2.convex {
+            leg_right(rel2, dist_sq2)
+        } else {
+            v1.unit_dir
+        };
+    }
+    let same = std::ptr::eq(v1, v2);
+
+    // A leg may not point into the neighbouring edge at a convex corner: use that edge's
+    // cut-off line instead, and add nothing if the velocity projects on such a "foreign" leg.
+    let left_neighbour = &verts[v1.prev];
+    let mut left_foreign = false;
+    let mut right_foreign = false;
+    if v1.convex && det(left_dir, -left_neighbour.unit_dir) >= 0.0 {
+        left_dir = -left_neighbour.unit_dir;
+        left_foreign = true;
+    }
+    if v2.convex && det(right_dir, v2.unit_dir) <= 0.0 {
+        right_dir = v2.unit_dir;
+        right_foreign = true;
+    }
+
+    let left_cut = inv_obst * (v1.point - pos);
+    let right_cut = inv_obst * (v2.point - pos);
+    let cut_vec = right_cut - left_cut;
+    let t = if same {
+        0.5
+    } else {
+        (vel - left_cut).dot(&cut_vec) / cut_vec.norm_squared()
+    };
+    let t_left = (vel - left_cut).dot(&left_dir);
+    let t_right = (vel - right_cut).dot(&right_dir);
+
+    let on_circle = |centre: Vec2| {
+        let unit_w = normalize(vel - centre);
+        Line {
+            direction: Vec2::new(unit_w.y, -unit_w.x),
+            point: centre + radius * inv_obst * unit_w,
+        }
+    };
+    if (t < 0.0 && t_left < 0.0) || (same && t_left < 0.0 && t_right < 0.0) {
+        return Some(on_circle(left_cut));
+    }
+    if t > 1.0 && t_right < 0.0 {
+        return Some(on_circle(right_cut));
+    }
+
+    // Project on the left leg, the right leg or the cut-off line, whichever is nearest.
+    let inf = f64::INFINITY;
+    #[allow(clippy::manual_range_contains)] // NaN must give a finite distance here, as in RVO2
+    let d_cut = if t < 0.0 || t > 1.0 || same {
+        inf
+    } else {
+        (vel - (left_cut + t * cut_vec)).norm_squared()
+    };
+    let d_left = if t_left < 0.0 {
+        inf
+    } else {
+        (vel - (left_cut + t_left * left_dir)).norm_squared()
+    };
+    let d_right = if t_right < 0.0 {
+        inf
+    } else {
+        (vel - (right_cut + t_right * right_dir)).norm_squared()
+    };
+    let offset = |dir: Vec2, at: Vec2| Line {
+        direction: dir,
+        point: at + radius * inv_obst * Vec2::new(-dir.y, dir.x),
+    };
+    if d_cut <= d_left && d_cut <= d_right {
+        Some(offset(-v1.unit_dir, left_cut))
+    } else if d_left <= d_right {
+        (!left_foreign).then(|| offset(left_dir, left_cut))
+    } else {
+        (!right_foreign).then(|| offset(-right_dir, right_cut))
+    }
+}

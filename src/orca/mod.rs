@@ -1,0 +1,427 @@
+//! `orca`: optimal reciprocal collision avoidance (van den Berg et al. 2011), the paper's
+//! baseline, as the reference library RVO2 computes it.
+//!
+//! Each step an agent builds half-planes of admissible velocities ([`lines`]): obstacle
+//! lines first (kept hard), then one per neighbour (each side takes half the avoidance),
+//! and picks the admissible velocity nearest its preferred one: by default with clarabel
+//! ([`socp`]), or with RVO2's exact incremental 2-D programs ([`lp2d`]). When the lines
+//! conflict it takes the velocity that least violates the agent lines.
+//!
+//! Holonomic agents apply the velocity directly. Unicycle agents (the paper's baseline)
+//! prefer the first velocity of a single-agent trajectory optimisation to their goal (the
+//! `ipg` planner's iLQR with nobody else) and track the ORCA velocity with `(a, w)`.
+
+pub mod lines;
+pub mod lp2d;
+pub mod socp;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{Control, Dynamics};
+use crate::geometry::{Vec2, wrap_angle};
+use crate::planner::{
+    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError, track,
+};
+use crate::route::plan_route;
+pub use lines::{Body, Horizons, Line, Obstacles};
+pub use socp::Disc;
+
+/// Which solver picks the velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// The convex program on clarabel (supports the reachability cone).
+    #[default]
+    Clarabel,
+    /// RVO2's exact incremental 2-D linear programs: fastest, for large crowds.
+    Lp2d,
+}
+
+/// How the velocity was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// The preferred velocity already satisfied every line.
+    Preferred,
+    /// The nearest admissible velocity.
+    Solved,
+    /// No admissible velocity: the least-violating one.
+    Fallback,
+    /// Neither solve gave a velocity: stand still.
+    Failed,
+}
+
+impl Selection {
+    pub fn name(self) -> &'static str {
+        match self {
+            Selection::Preferred => "preferred",
+            Selection::Solved => "solved",
+            Selection::Fallback => "fallback",
+            Selection::Failed => "failed",
+        }
+    }
+}
+
+/// Picks the new velocity from the lines (`n_obstacle` obstacle lines first). `reach`
+/// (clarabel only) additionally bounds the change from the current velocity.
+pub fn select_velocity(
+    solver: Solver,
+    lines: &[Line],
+    n_obstacle: usize,
+    max_speed: f64,
+    preferred: Vec2,
+    reach: Option<Disc>,
+) -> (Vec2, Selection, Option<String>) {
+    let within_reach = |v: Vec2| reach.is_none_or(|d| (v - d.centre).norm() <= d.radius);
+    if preferred.norm_squared() <= max_speed * max_speed
+        && lines.iter().all(|l| l.violation(preferred) <= 0.0)
+        && within_reach(preferred)
+    {
+        return (preferred, Selection::Preferred, None);
+    }
+    match solver {
+        Solver::Lp2d => {
+            let (v, fallback) = lp2d::select(lines, n_obstacle, max_speed, preferred);
+            if v.iter().all(|c| c.is_finite()) {
+                let s = if fallback {
+                    Selection::Fallback
+                } else {
+                    Selection::Solved
+                };
+                (v, s, None)
+            } else {
+                let why = "lp2d gave a non-finite velocity".to_string();
+                (Vec2::zeros(), Selection::Failed, Some(why))
+            }
+        }
+        Solver::Clarabel => {
+            let speed = Disc {
+                centre: Vec2::zeros(),
+                radius: max_speed,
+            };
+            match socp::nearest(lines, &speed, reach.as_ref(), preferred) {
+                Ok(v) => (v, Selection::Solved, None),
+                Err(first) => {
+                    match socp::least_violation(lines, n_obstacle, &speed, reach.as_ref()) {
+                        Ok((v, _)) => (v, Selection::Fallback, Some(first.to_string())),
+                        Err(e) => (
+                            Vec2::zeros(),
+                            Selection::Failed,
+                            Some(format!("{first}; fallback: {e}")),
+                        ),
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The reference library's preferred velocity: toward `target`, shortened to `speed`.
+pub fn preferred_velocity(position: Vec2, target: Vec2, speed: f64) -> Vec2 {
+    let d = target - position;
+    let n = d.norm();
+    if n > speed { d * (speed / n) } else { d }
+}
+
+fn d_horizon() -> f64 {
+    10.0
+}
+fn d_neighbor_dist() -> f64 {
+    15.0
+}
+fn d_max_neighbors() -> usize {
+    10
+}
+fn d_heading_gain() -> f64 {
+    2.0
+}
+fn yes() -> bool {
+    true
+}
+
+/// Parameters of the `orca` planner. Defaults are those of RVO2's examples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrcaConfig {
+    /// Look-ahead for agents (s), > 0. Default 10 (RVO2 `timeHorizon`).
+    #[serde(default = "d_horizon")]
+    pub time_horizon: f64,
+    /// Look-ahead for obstacles (s), > 0. Default 10 (RVO2 `timeHorizonObst`).
+    #[serde(default = "d_horizon")]
+    pub time_horizon_obst: f64,
+    /// Neighbours farther than this (centre to centre, m) are ignored, > 0. Default 15
+    /// (RVO2 `neighborDist`). The agent's perception range should be at least this.
+    #[serde(default = "d_neighbor_dist")]
+    pub neighbor_dist: f64,
+    /// At most this many nearest neighbours, >= 1. Default 10 (RVO2 `maxNeighbors`).
+    #[serde(default = "d_max_neighbors")]
+    pub max_neighbors: usize,
+    /// Preferred speed (m/s), > 0. Default: the agent's `v_max`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pref_speed: Option<f64>,
+    /// `clarabel` (default) or `lp2d`.
+    #[serde(default)]
+    pub solver: Solver,
+    /// Unicycle agents, clarabel only: also require `||v - v_now|| <= a_max dt`, so the
+    /// chosen velocity is reachable this step. Default false.
+    #[serde(default)]
+    pub reachable: bool,
+    /// Holonomic agents: head for the next visible waypoint of a route around obstacles
+    /// (true) or straight at the goal as RVO2's examples do (false). Default true; on open
+    /// maps both are the same.
+    #[serde(default = "yes")]
+    pub follow_route: bool,
+    /// Unicycle tracking: turn-rate gain on heading error (1/s), > 0. Default 2.
+    #[serde(default = "d_heading_gain")]
+    pub heading_gain: f64,
+}
+
+impl OrcaConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (name, v) in [
+            ("time_horizon", self.time_horizon),
+            ("time_horizon_obst", self.time_horizon_obst),
+            ("neighbor_dist", self.neighbor_dist),
+            ("heading_gain", self.heading_gain),
+        ] {
+            if !(v > 0.0) || !v.is_finite() {
+                return Err(ConfigError::new(
+                    name,
+                    format!("must be finite and > 0 (got {v})"),
+                ));
+            }
+        }
+        if self.max_neighbors == 0 {
+            return Err(ConfigError::new("max_neighbors", "must be at least 1"));
+        }
+        if let Some(s) = self.pref_speed
+            && (!(s > 0.0) || !s.is_finite())
+        {
+            return Err(ConfigError::new(
+                "pref_speed",
+                format!("must be finite and > 0 (got {s})"),
+            ));
+        }
+        if self.reachable && self.solver == Solver::Lp2d {
+            return Err(ConfigError::new(
+                "reachable",
+                "needs `solver: clarabel` (lp2d has no second cone)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[typetag::serde(name = "orca")]
+impl PlannerConfig for OrcaConfig {
+    fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
+        self.validate()?;
+        let reference = match ctx.dynamics {
+            Dynamics::Holonomic => None,
+            Dynamics::Unicycle => {
+                // The single-agent trajectory optimisation: the ipg planner alone.
+                let cfg: crate::ipg::IpgConfig = serde_json::from_value(serde_json::json!({
+                    "neighbours": 0,
+                    "track_when_alone": false,
+                    "multiple_solutions": {"enabled": false},
+                }))
+                .map_err(|e| ConfigError::new("reference", e.to_string()))?;
+                Some(cfg.build(ctx)?)
+            }
+        };
+        if self.reachable && ctx.dynamics == Dynamics::Holonomic {
+            return Err(ConfigError::new(
+                "reachable",
+                "applies to unicycle agents; holonomic ones change velocity at once",
+            ));
+        }
+        Ok(Box::new(Orca {
+            cfg: self.clone(),
+            pref_speed: self
+                .pref_speed
+                .unwrap_or(ctx.limits.v_max)
+                .min(ctx.limits.v_max),
+            reference,
+            obstacles: None,
+            route: Vec::new(),
+            next: 0,
+            edges: Vec::new(),
+            neighbours: Vec::new(),
+            lines: Vec::new(),
+        }))
+    }
+}
+
+/// The `orca` planner of one agent.
+pub struct Orca {
+    cfg: OrcaConfig,
+    pref_speed: f64,
+    /// Unicycle agents: the single-agent trajectory optimiser giving the preferred velocity.
+    reference: Option<Box<dyn Planner>>,
+    /// The map's obstacles as vertex chains, built on the first step.
+    obstacles: Option<Obstacles>,
+    route: Vec<Vec2>,
+    next: usize,
+    edges: Vec<usize>,
+    neighbours: Vec<Body>,
+    lines: Vec<Line>,
+}
+
+impl Orca {
+    /// Holonomic preferred velocity: toward the next visible route waypoint (or the goal).
+    fn holonomic_preference(&mut self, obs: &Observation<'_>) -> Vec2 {
+        let p = obs.ego.state.position();
+        let goal = obs.ego.goal.position();
+        if !self.cfg.follow_route {
+            return preferred_velocity(p, goal, self.pref_speed);
+        }
+        if self.route.last() != Some(&goal) {
+            let r = obs.ego.radius;
+            self.route = plan_route(obs.map, p, goal, r + 0.1, r);
+            if self.route.is_empty() {
+                self.route.push(goal);
+            }
+            self.next = 0;
+        }
+        while self.next + 1 < self.route.len()
+            && obs.map.segment_clearance(p, self.route[self.next + 1]) >= obs.ego.radius
+        {
+            self.next += 1;
+        }
+        preferred_velocity(p, self.route[self.next], self.pref_speed)
+    }
+
+    /// Unicycle preferred velocity: the first planned velocity of the reference plan.
+    fn unicycle_preference(&mut self, obs: &Observation<'_>) -> Vec2 {
+        let p = obs.ego.state.position();
+        let toward = preferred_velocity(p, obs.ego.goal.position(), self.pref_speed);
+        let Some(reference) = self.reference.as_mut() else {
+            return toward;
+        };
+        let alone = Observation { others: &[], ..*obs };
+        match reference.plan(&alone) {
+            Ok(plan) if plan.trajectory.len() >= 2 => {
+                let v = plan.trajectory[1].velocity();
+                let n = v.norm();
+                if n > self.pref_speed { v * (self.pref_speed / n) } else { v }
+            }
+            _ => toward,
+        }
+    }
+}
+
+impl Planner for Orca {
+    fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
+        let ego = &obs.ego;
+        let obstacles = self
+            .obstacles
+            .get_or_insert_with(|| Obstacles::from_map(obs.map));
+        let body = Body {
+            position: ego.state.position(),
+            velocity: ego.state.velocity(),
+            radius: ego.radius,
+        };
+        let max_speed = ego.limits.v_max;
+        let obst_range = self.cfg.time_horizon_obst * max_speed + ego.radius;
+        lines::obstacle_neighbours(obstacles, body.position, obst_range, &mut self.edges);
+        // Others arrive nearest first; static ones will not reciprocate, so they are
+        // discs the ego avoids alone.
+        self.neighbours.clear();
+        let mut static_discs = Vec::new();
+        for o in obs
+            .others
+            .iter()
+            .filter(|o| (o.state.position() - body.position).norm() < self.cfg.neighbor_dist)
+            .take(self.cfg.max_neighbors)
+        {
+            let b = Body {
+                position: o.state.position(),
+                velocity: if o.is_static {
+                    Vec2::zeros()
+                } else {
+                    o.state.velocity()
+                },
+                radius: o.radius,
+            };
+            if o.is_static {
+                static_discs.push(b);
+            } else {
+                self.neighbours.push(b);
+            }
+        }
+        let h = Horizons {
+            agents: self.cfg.time_horizon,
+            obstacles: self.cfg.time_horizon_obst,
+            step: obs.dt,
+        };
+        let obstacles = self.obstacles.as_ref().expect("built above");
+        let mut n_obst =
+            lines::build_lines(&body, obstacles, &self.edges, &self.neighbours, &h, &mut self.lines);
+        // Static agents: full responsibility, among the hard lines.
+        for (k, d) in static_discs.iter().enumerate() {
+            let line = lines::pair_line(&body, d, 1.0 / h.agents, 1.0 / h.step, 1.0);
+            self.lines.insert(n_obst + k, line);
+        }
+        n_obst += static_discs.len();
+
+        let preferred = match ego.dynamics {
+            Dynamics::Holonomic => self.holonomic_preference(obs),
+            Dynamics::Unicycle => self.unicycle_preference(obs),
+        };
+        let reach = (self.cfg.reachable && ego.dynamics == Dynamics::Unicycle).then_some(Disc {
+            centre: body.velocity,
+            radius: ego.limits.a_max * obs.dt,
+        });
+        let (v, how, why) = select_velocity(
+            self.cfg.solver,
+            &self.lines,
+            n_obst,
+            max_speed,
+            preferred,
+            reach,
+        );
+        if let Some(why) = &why {
+            tracing::debug!(agent = ego.id.0, "orca: {why}");
+        }
+        let control = match ego.dynamics {
+            Dynamics::Holonomic => Control::Velocity { vx: v.x, vy: v.y },
+            Dynamics::Unicycle => {
+                let speed = v.norm();
+                let (heading, v_des) = if speed > 1e-9 {
+                    let h = v.y.atan2(v.x);
+                    (h, speed * wrap_angle(h - ego.state.theta).cos().max(0.0))
+                } else {
+                    (ego.state.theta, 0.0)
+                };
+                let (a, w) = track(
+                    &ego.state,
+                    heading,
+                    v_des,
+                    self.cfg.heading_gain,
+                    &ego.limits,
+                    obs.dt,
+                );
+                Control::Unicycle { a, w }
+            }
+        };
+        let mut plan = Plan::control(control).with_status(match &why {
+            Some(w) if how == Selection::Failed => format!("failed: {w}"),
+            _ => how.name().to_string(),
+        });
+        plan.diagnostics = vec![
+            ("lines".into(), self.lines.len() as f64),
+            ("obstacle_lines".into(), n_obst as f64),
+            ("fallback".into(), f64::from(how == Selection::Fallback)),
+            ("vx".into(), v.x),
+            ("vy".into(), v.y),
+        ];
+        Ok(plan)
+    }
+
+    fn reset(&mut self) {
+        self.route.clear();
+        self.next = 0;
+        if let Some(r) = self.reference.as_mut() {
+            r.reset();
+        }
+    }
+}

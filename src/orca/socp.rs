@@ -1,0 +1,163 @@
+//! Velocity selection as a convex program on clarabel (the only module that uses it).
+//!
+//! Feasible case: minimise `||v - v_pref||^2` subject to the ORCA half-planes and the speed
+//! cone `||v|| <= v_max` (and optionally a reachability cone `||v - v_now|| <= r`).
+//! Infeasible case, the reference library's fallback as a linear program in `(v, t)`:
+//! minimise the largest violation `t >= 0` of the agent lines, obstacle lines kept hard.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+use super::lines::Line;
+use crate::geometry::Vec2;
+
+/// A cone `||v - centre|| <= radius` on the velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disc {
+    pub centre: Vec2,
+    pub radius: f64,
+}
+
+/// Why clarabel gave no velocity.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    #[error("the half-planes and speed limits leave no velocity")]
+    Infeasible,
+    #[error("clarabel stopped with status {0}")]
+    Status(String),
+    #[error("clarabel rejected the problem: {0}")]
+    Setup(String),
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        // Tight enough to agree with the exact 2-D programs to well below 1e-6.
+        tol_gap_abs: 1e-10,
+        tol_gap_rel: 1e-10,
+        tol_feas: 1e-10,
+        max_iter: 100,
+        ..DefaultSettings::default()
+    }
+}
+
+/// Rows of `A x <= b` for the lines, with an optional `-1` in the `t` column (3-variable
+/// form) for the lines from `soft_from` on.
+struct Rows {
+    cols: [Vec<(usize, f64)>; 3],
+    b: Vec<f64>,
+}
+
+impl Rows {
+    fn new() -> Self {
+        Self {
+            cols: [Vec::new(), Vec::new(), Vec::new()],
+            b: Vec::new(),
+        }
+    }
+    fn push(&mut self, coeffs: [f64; 3], b: f64) {
+        let r = self.b.len();
+        for (c, &v) in coeffs.iter().enumerate() {
+            if v != 0.0 {
+                self.cols[c].push((r, v));
+            }
+        }
+        self.b.push(b);
+    }
+    fn line(&mut self, l: &Line, t_coeff: f64) {
+        // det(d, p - v) <= t  <=>  d.y vx - d.x vy - t <= d.y p.x - d.x p.y.
+        let d = l.direction;
+        self.push([d.y, -d.x, t_coeff], d.y * l.point.x - d.x * l.point.y);
+    }
+    /// `s = (radius, v - centre)` in the second-order cone.
+    fn disc(&mut self, disc: &Disc) {
+        self.push([0.0, 0.0, 0.0], disc.radius);
+        self.push([-1.0, 0.0, 0.0], -disc.centre.x);
+        self.push([0.0, -1.0, 0.0], -disc.centre.y);
+    }
+    fn matrix(&self, n: usize) -> CscMatrix<f64> {
+        let mut colptr = vec![0];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for col in &self.cols[..n] {
+            for &(r, v) in col {
+                rowval.push(r);
+                nzval.push(v);
+            }
+            colptr.push(rowval.len());
+        }
+        CscMatrix::new(self.b.len(), n, colptr, rowval, nzval)
+    }
+}
+
+fn run(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    rows: &Rows,
+    n: usize,
+    cones: &[SupportedConeT<f64>],
+) -> Result<Vec<f64>, SolveError> {
+    let a = rows.matrix(n);
+    let mut solver = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+        .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+            if sol.x.iter().all(|x| x.is_finite()) =>
+        {
+            Ok(sol.x.clone())
+        }
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+            Err(SolveError::Infeasible)
+        }
+        s => Err(SolveError::Status(format!("{s:?}"))),
+    }
+}
+
+/// The velocity nearest `preferred` satisfying every line inside `speed` and `reach`.
+pub fn nearest(
+    lines: &[Line],
+    speed: &Disc,
+    reach: Option<&Disc>,
+    preferred: Vec2,
+) -> Result<Vec2, SolveError> {
+    let mut rows = Rows::new();
+    for l in lines {
+        rows.line(l, 0.0);
+    }
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(lines.len())];
+    for d in std::iter::once(speed).chain(reach) {
+        rows.disc(d);
+        cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![2.0, 2.0]);
+    let q = [-2.0 * preferred.x, -2.0 * preferred.y];
+    let x = run(&p, &q, &rows, 2, &cones)?;
+    Ok(Vec2::new(x[0], x[1]))
+}
+
+/// The velocity inside `speed` and `reach` that keeps the first `n_obstacle` lines and
+/// minimises the largest violation of the others; returns it and that violation.
+pub fn least_violation(
+    lines: &[Line],
+    n_obstacle: usize,
+    speed: &Disc,
+    reach: Option<&Disc>,
+) -> Result<(Vec2, f64), SolveError> {
+    let mut rows = Rows::new();
+    for (i, l) in lines.iter().enumerate() {
+        rows.line(l, if i < n_obstacle { 0.0 } else { -1.0 });
+    }
+    rows.push([0.0, 0.0, -1.0], 0.0); // t >= 0
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(lines.len() + 1)];
+    for d in std::iter::once(speed).chain(reach) {
+        rows.disc(d);
+        cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    let p = CscMatrix::zeros((3, 3));
+    let q = [0.0, 0.0, 1.0];
+    let x = run(&p, &q, &rows, 3, &cones)?;
+    Ok((Vec2::new(x[0], x[1]), x[2]))
+}

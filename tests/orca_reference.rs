@@ -1,0 +1,167 @@
+//! ORCA against the reference library's own answers (../shared/reference/rvo2_circle8.csv,
+//! RVO2 2.0.3 in double precision): every step is replayed from the recorded states and
+//! the new velocities must match to 1e-6, with both solvers, including the fallback cases.
+
+use ipgsim::geometry::Vec2;
+use ipgsim::orca::{
+    Body, Horizons, Obstacles, Selection, Solver, lines, preferred_velocity, select_velocity,
+};
+
+struct Row {
+    pos: Vec2,
+    vel: Vec2,
+    pref: Vec2,
+    lp3: i32,
+}
+
+fn load() -> Vec<Vec<Row>> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/reference/rvo2_circle8.csv"
+    );
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut steps: Vec<Vec<Row>> = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let (k, i) = (f[0] as usize, f[1] as usize);
+        if steps.len() <= k {
+            steps.push(Vec::new());
+        }
+        assert_eq!(steps[k].len(), i, "rows ordered by step then agent");
+        steps[k].push(Row {
+            pos: Vec2::new(f[2], f[3]),
+            vel: Vec2::new(f[4], f[5]),
+            pref: Vec2::new(f[6], f[7]),
+            lp3: f[8] as i32,
+        });
+    }
+    steps
+}
+
+const RADIUS: f64 = 1.5;
+const MAX_SPEED: f64 = 2.0;
+const NEIGHBOR_DIST: f64 = 15.0;
+const MAX_NEIGHBORS: usize = 10;
+
+/// One agent's new velocity from the recorded state of step `k`; each `(j, f)` of `nudge`
+/// moves neighbour `j` radially to `f` times the combined radius.
+fn replay(
+    state: &[Row],
+    goals: &[Vec2],
+    i: usize,
+    solver: Solver,
+    nudge: &[(usize, f64)],
+) -> (Vec2, Vec2, Selection) {
+    let ego = Body {
+        position: state[i].pos,
+        velocity: state[i].vel,
+        radius: RADIUS,
+    };
+    let mut near: Vec<(f64, usize)> = state
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != i)
+        .map(|(j, r)| ((r.pos - ego.position).norm_squared(), j))
+        .filter(|&(d, _)| d < NEIGHBOR_DIST * NEIGHBOR_DIST)
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let neighbours: Vec<Body> = near
+        .iter()
+        .take(MAX_NEIGHBORS)
+        .map(|&(_, j)| Body {
+            position: match nudge.iter().find(|n| n.0 == j) {
+                Some(&(_, f)) => {
+                    let d = state[j].pos - ego.position;
+                    ego.position + d * (f * 2.0 * RADIUS / d.norm())
+                }
+                None => state[j].pos,
+            },
+            velocity: state[j].vel,
+            radius: RADIUS,
+        })
+        .collect();
+    let h = Horizons {
+        agents: 10.0,
+        obstacles: 10.0,
+        step: 0.25,
+    };
+    let mut out = Vec::new();
+    let n_obst = lines::build_lines(&ego, &Obstacles::default(), &[], &neighbours, &h, &mut out);
+    let pref = preferred_velocity(ego.position, goals[i], 1.0);
+    let (v, how, _) = select_velocity(solver, &out, n_obst, MAX_SPEED, pref, None);
+    (pref, v, how)
+}
+
+fn check(solver: Solver, tol: f64) {
+    let steps = load();
+    let goals: Vec<Vec2> = steps[0].iter().map(|r| -r.pos).collect();
+    let (mut compared, mut fallbacks, mut worst, mut touching) = (0, 0, 0.0f64, 0);
+    for k in 0..steps.len() - 1 {
+        for i in 0..steps[k].len() {
+            let (pref, mut v, mut how) = replay(&steps[k], &goals, i, solver, &[]);
+            // The file rounds states to 9 digits: two bodies exactly touching (distance
+            // equal to the combined radius within that rounding) may fall on either side
+            // of ORCA's collision test. Then the reference must match one of the two sides.
+            let want_v = steps[k + 1][i].vel;
+            if (v - want_v).norm() >= tol {
+                let touching_ids: Vec<usize> = (0..steps[k].len())
+                    .filter(|&j| {
+                        let gap = (steps[k][j].pos - steps[k][i].pos).norm() - 2.0 * RADIUS;
+                        j != i && gap.abs() < 1e-7
+                    })
+                    .collect();
+                // Every combination of sides for the touching neighbours.
+                for mask in 0..(1u32 << touching_ids.len()) {
+                    let nudge: Vec<(usize, f64)> = touching_ids
+                        .iter()
+                        .enumerate()
+                        .map(|(b, &j)| (j, if mask >> b & 1 == 1 { 1.0 + 1e-9 } else { 1.0 - 1e-9 }))
+                        .collect();
+                    let (_, v2, how2) = replay(&steps[k], &goals, i, solver, &nudge);
+                    if (v2 - want_v).norm() < (v - want_v).norm() {
+                        (v, how) = (v2, how2);
+                    }
+                }
+                touching += usize::from(!touching_ids.is_empty());
+            }
+            assert!(
+                (pref - steps[k][i].pref).norm() < 1e-6,
+                "step {k} agent {i}: preferred velocity {pref:?} vs {:?}",
+                steps[k][i].pref
+            );
+            let want = &steps[k + 1][i];
+            let err = (v - want.vel).norm();
+            worst = worst.max(err);
+            assert!(
+                err < tol,
+                "{solver:?} step {k} agent {i}: new velocity {v:?} vs RVO2 {:?} (error {err:e}, {how:?}, RVO2 fallback {})",
+                want.vel,
+                want.lp3
+            );
+            assert_eq!(
+                how == Selection::Fallback,
+                want.lp3 == 1,
+                "{solver:?} step {k} agent {i}: fallback use differs ({how:?})"
+            );
+            fallbacks += usize::from(how == Selection::Fallback);
+            compared += 1;
+        }
+    }
+    println!(
+        "{solver:?}: {compared} agent-steps, {fallbacks} fallbacks, {touching} touching \
+         cases resolved by side, worst error {worst:e}"
+    );
+    assert!(touching <= compared / 50, "only rare rounding-ambiguous cases ({touching})");
+    assert!(compared > 3000, "the whole file was replayed");
+    assert!(fallbacks > 400, "the fallback cases were exercised ({fallbacks})");
+}
+
+#[test]
+fn lp2d_replays_rvo2_steps_to_1e_6() {
+    check(Solver::Lp2d, 1e-6);
+}
+
+#[test]
+fn clarabel_replays_rvo2_steps_to_1e_6() {
+    check(Solver::Clarabel, 1e-6);
+}
