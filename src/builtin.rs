@@ -28,6 +28,10 @@ pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
     "ipg_intersection_wide",
     "ipg_u_turn",
     "ipg_u_turn_wide",
+    "orca_hallway",
+    "orca_t_intersection",
+    "orca_circle",
+    "orca_blocks",
 );
 
 /// Built-in agent profiles: (name, YAML).
@@ -38,6 +42,8 @@ pub const PROFILES: &[(&str, &str)] = embed!("agents":
     "ipg",
     "ipg_assertive",
     "ipg_cautious",
+    "orca",
+    "orca_holonomic",
 );
 
 /// The scene run when `ipgsim run` gets no scene.

@@ -115,7 +115,16 @@ fn check(solver: Solver, tol: f64) {
                     let nudge: Vec<(usize, f64)> = touching_ids
                         .iter()
                         .enumerate()
-                        .map(|(b, &j)| (j, if mask >> b & 1 == 1 { 1.0 + 1e-9 } else { 1.0 - 1e-9 }))
+                        .map(|(b, &j)| {
+                            (
+                                j,
+                                if mask >> b & 1 == 1 {
+                                    1.0 + 1e-9
+                                } else {
+                                    1.0 - 1e-9
+                                },
+                            )
+                        })
                         .collect();
                     let (_, v2, how2) = replay(&steps[k], &goals, i, solver, &nudge);
                     if (v2 - want_v).norm() < (v - want_v).norm() {
@@ -151,9 +160,15 @@ fn check(solver: Solver, tol: f64) {
         "{solver:?}: {compared} agent-steps, {fallbacks} fallbacks, {touching} touching \
          cases resolved by side, worst error {worst:e}"
     );
-    assert!(touching <= compared / 50, "only rare rounding-ambiguous cases ({touching})");
+    assert!(
+        touching <= compared / 50,
+        "only rare rounding-ambiguous cases ({touching})"
+    );
     assert!(compared > 3000, "the whole file was replayed");
-    assert!(fallbacks > 400, "the fallback cases were exercised ({fallbacks})");
+    assert!(
+        fallbacks > 400,
+        "the fallback cases were exercised ({fallbacks})"
+    );
 }
 
 #[test]
@@ -164,4 +179,53 @@ fn lp2d_replays_rvo2_steps_to_1e_6() {
 #[test]
 fn clarabel_replays_rvo2_steps_to_1e_6() {
     check(Solver::Clarabel, 1e-6);
+}
+
+/// Free runs drift apart from the reference after ~100 steps (chaos), so whole runs are
+/// compared by aggregates: everybody arrives, at roughly the reference's steps.
+#[test]
+fn free_run_arrives_like_rvo2() {
+    let steps = load();
+    let goals: Vec<Vec2> = steps[0].iter().map(|r| -r.pos).collect();
+    let arrival = |traj: &dyn Fn(usize, usize) -> Option<Vec2>| -> Vec<usize> {
+        (0..goals.len())
+            .map(|i| {
+                (0..)
+                    .find(|&k| traj(k, i).is_none_or(|p| (p - goals[i]).norm() < RADIUS))
+                    .unwrap()
+            })
+            .collect()
+    };
+    let reference = arrival(&|k, i| steps.get(k).map(|s| s[i].pos));
+    for solver in [Solver::Lp2d, Solver::Clarabel] {
+        let mut state: Vec<Row> = steps[0]
+            .iter()
+            .map(|r| Row {
+                pos: r.pos,
+                vel: r.vel,
+                pref: r.pref,
+                lp3: 0,
+            })
+            .collect();
+        let mut traj = vec![state.iter().map(|r| r.pos).collect::<Vec<_>>()];
+        for _ in 0..1000 {
+            let v: Vec<Vec2> = (0..state.len())
+                .map(|i| replay(&state, &goals, i, solver, &[]).1)
+                .collect();
+            for (r, v) in state.iter_mut().zip(v) {
+                r.vel = v;
+                r.pos += v * 0.25;
+            }
+            traj.push(state.iter().map(|r| r.pos).collect());
+        }
+        let ours = arrival(&|k, i| traj.get(k).map(|s| s[i]));
+        for (i, (a, b)) in ours.iter().zip(&reference).enumerate() {
+            let (a, b) = (*a as f64, *b as f64);
+            assert!(
+                (a - b).abs() <= 0.15 * b,
+                "{solver:?} agent {i} arrives at step {a}, RVO2 at {b}"
+            );
+        }
+        println!("{solver:?} arrivals {ours:?} vs RVO2 {reference:?}");
+    }
 }

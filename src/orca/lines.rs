@@ -314,17 +314,11 @@ fn edge_line(
     // from one vertex; at a non-convex corner a leg extends the cut-off line.
     let leg_left = |rel: Vec2, d_sq: f64| {
         let leg = (d_sq - radius_sq).sqrt();
-        Vec2::new(
-            rel.x * leg - rel.y * radius,
-            rel.x * radius + rel.y * leg,
-        ) / d_sq
+        Vec2::new(rel.x * leg - rel.y * radius, rel.x * radius + rel.y * leg) / d_sq
     };
     let leg_right = |rel: Vec2, d_sq: f64| {
         let leg = (d_sq - radius_sq).sqrt();
-        Vec2::new(
-            rel.x * leg + rel.y * radius,
-            -rel.x * radius + rel.y * leg,
-        ) / d_sq
+        Vec2::new(rel.x * leg + rel.y * radius, -rel.x * radius + rel.y * leg) / d_sq
     };
     let (mut left_dir, mut right_dir);
     if s < 0.0 && dist_sq_line <= radius_sq {

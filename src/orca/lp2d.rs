@@ -83,7 +83,13 @@ pub fn program2(lines: &[Line], radius: f64, opt: Vec2, direction_opt: bool) -> 
 /// The fallback when no velocity satisfies every line: keeps the first `n_obstacle` lines
 /// hard and minimises the largest violation of the others, starting from `result` (which
 /// satisfies the lines before `begin`).
-pub fn program3(lines: &[Line], n_obstacle: usize, begin: usize, radius: f64, result: Vec2) -> Vec2 {
+pub fn program3(
+    lines: &[Line],
+    n_obstacle: usize,
+    begin: usize,
+    radius: f64,
+    result: Vec2,
+) -> Vec2 {
     let mut result = result;
     let mut distance = 0.0;
     let mut projected: Vec<Line> = Vec::with_capacity(lines.len());

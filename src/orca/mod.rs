@@ -173,6 +173,10 @@ pub struct OrcaConfig {
     /// Unicycle tracking: turn-rate gain on heading error (1/s), > 0. Default 2.
     #[serde(default = "d_heading_gain")]
     pub heading_gain: f64,
+    /// Extra radius the ego reasons with (m), >= 0: room for a unicycle that cannot follow
+    /// the ORCA velocity exactly. Default 0 (RVO2).
+    #[serde(default)]
+    pub radius_margin: f64,
 }
 
 impl OrcaConfig {
@@ -189,6 +193,12 @@ impl OrcaConfig {
                     format!("must be finite and > 0 (got {v})"),
                 ));
             }
+        }
+        if !(self.radius_margin >= 0.0) || !self.radius_margin.is_finite() {
+            return Err(ConfigError::new(
+                "radius_margin",
+                format!("must be finite and >= 0 (got {})", self.radius_margin),
+            ));
         }
         if self.max_neighbors == 0 {
             return Err(ConfigError::new("max_neighbors", "must be at least 1"));
@@ -290,21 +300,33 @@ impl Orca {
         preferred_velocity(p, self.route[self.next], self.pref_speed)
     }
 
-    /// Unicycle preferred velocity: the first planned velocity of the reference plan.
+    /// Unicycle preferred velocity: the first planned velocity of the reference plan; the
+    /// route direction when the optimiser offers none (no plan, or stuck far from the goal
+    /// in a local minimum against a wall).
     fn unicycle_preference(&mut self, obs: &Observation<'_>) -> Vec2 {
         let p = obs.ego.state.position();
-        let toward = preferred_velocity(p, obs.ego.goal.position(), self.pref_speed);
-        let Some(reference) = self.reference.as_mut() else {
-            return toward;
+        let far = (obs.ego.goal.position() - p).norm() > 2.0 * obs.ego.radius;
+        let alone = Observation {
+            others: &[],
+            ..*obs
         };
-        let alone = Observation { others: &[], ..*obs };
-        match reference.plan(&alone) {
-            Ok(plan) if plan.trajectory.len() >= 2 => {
-                let v = plan.trajectory[1].velocity();
+        let planned = self
+            .reference
+            .as_mut()
+            .and_then(|r| r.plan(&alone).ok())
+            .filter(|plan| plan.trajectory.len() >= 2)
+            .map(|plan| plan.trajectory[1].velocity())
+            .filter(|v| !far || v.norm() > 0.05 * self.pref_speed);
+        match planned {
+            Some(v) => {
                 let n = v.norm();
-                if n > self.pref_speed { v * (self.pref_speed / n) } else { v }
+                if n > self.pref_speed {
+                    v * (self.pref_speed / n)
+                } else {
+                    v
+                }
             }
-            _ => toward,
+            None => self.holonomic_preference(obs),
         }
     }
 }
@@ -318,7 +340,7 @@ impl Planner for Orca {
         let body = Body {
             position: ego.state.position(),
             velocity: ego.state.velocity(),
-            radius: ego.radius,
+            radius: ego.radius + self.cfg.radius_margin,
         };
         let max_speed = ego.limits.v_max;
         let obst_range = self.cfg.time_horizon_obst * max_speed + ego.radius;
@@ -354,8 +376,14 @@ impl Planner for Orca {
             step: obs.dt,
         };
         let obstacles = self.obstacles.as_ref().expect("built above");
-        let mut n_obst =
-            lines::build_lines(&body, obstacles, &self.edges, &self.neighbours, &h, &mut self.lines);
+        let mut n_obst = lines::build_lines(
+            &body,
+            obstacles,
+            &self.edges,
+            &self.neighbours,
+            &h,
+            &mut self.lines,
+        );
         // Static agents: full responsibility, among the hard lines.
         for (k, d) in static_discs.iter().enumerate() {
             let line = lines::pair_line(&body, d, 1.0 / h.agents, 1.0 / h.step, 1.0);

@@ -6,9 +6,7 @@
 //! minimise the largest violation `t >= 0` of the agent lines, obstacle lines kept hard.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::lines::Line;
 use crate::geometry::Vec2;
