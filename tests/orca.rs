@@ -1,4 +1,5 @@
 //! ORCA: the line builder on its own, the two solvers against each other, closed-loop
+#![allow(clippy::needless_range_loop, clippy::manual_memcpy, clippy::err_expect)]
 //! scenes and configuration errors.
 
 mod common;
