@@ -287,6 +287,23 @@ impl Collider {
         if proj.is_inside { -d } else { d }
     }
 
+    /// The point of the shape's surface nearest to `p` (m).
+    pub fn closest_point(&self, p: Vec2) -> Vec2 {
+        let proj = match &self.kind {
+            ColliderKind::Ball(s) => {
+                let c = Vec2::new(self.pose.translation.x, self.pose.translation.y);
+                let d = p - c;
+                let n = d.norm();
+                let dir = if n > 0.0 { d / n } else { Vec2::new(1.0, 0.0) };
+                return c + dir * s.radius;
+            }
+            ColliderKind::Cuboid(s) => s.project_point(&self.pose, v(p), false),
+            ColliderKind::Polygon(s) => s.project_point(&self.pose, v(p), false),
+        };
+        // Not solid: from inside too, the projection lands on the surface.
+        Vec2::new(proj.point.x, proj.point.y)
+    }
+
     /// Distance from the segment `a`-`b` to the shape (0 when they touch).
     pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
         let seg = Segment::new(v(a), v(b));

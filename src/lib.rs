@@ -18,6 +18,8 @@
 
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Only `plugin::native` may use `unsafe` (it loads and calls plugin libraries).
+#![deny(unsafe_code)]
 
 pub mod agent;
 pub mod app;
@@ -29,6 +31,7 @@ pub mod ipg;
 pub mod map;
 pub mod output;
 pub mod planner;
+pub mod plugin;
 pub mod route;
 pub mod scene;
 pub mod sim;

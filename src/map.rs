@@ -24,6 +24,10 @@ impl Obstacle {
     pub fn signed_distance(&self, p: Vec2) -> f64 {
         self.collider.signed_distance(p)
     }
+    /// The point of the obstacle's surface nearest to `p` (m).
+    pub fn closest_point(&self, p: Vec2) -> Vec2 {
+        self.collider.closest_point(p)
+    }
     /// Distance from the segment `a`-`b` to the obstacle (0 when they touch).
     pub fn segment_distance(&self, a: Vec2, b: Vec2) -> f64 {
         self.collider.segment_distance(a, b)

@@ -162,16 +162,27 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError>;
 }
 
-/// The planner type names registered in this binary (built-ins and any linked user types).
+/// The planner type names scenes may use: those linked into this binary (built-ins and
+/// user types, via typetag), then those of loaded plugins ([`crate::plugin`]).
 pub fn registered_planner_types() -> Vec<String> {
-    // typetag keeps its registry private; its "unknown variant" error lists every
-    // registered name in serde's fixed wording, so ask it with an impossible tag.
-    let probe = serde_json::json!({ "type": "\u{0}" });
-    let err = match serde_json::from_value::<Box<dyn PlannerConfig>>(probe) {
-        Ok(_) => return Vec::new(),
-        Err(e) => e.to_string(),
-    };
-    parse_expected_variants(&err)
+    let mut names = typetag_planner_types().clone();
+    names.extend(crate::plugin::plugin_types().iter().map(|t| t.name.clone()));
+    names
+}
+
+/// The planner type names registered with typetag in this binary (fixed at link time).
+pub fn typetag_planner_types() -> &'static Vec<String> {
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    NAMES.get_or_init(|| {
+        // typetag keeps its registry private; its "unknown variant" error lists every
+        // registered name in serde's fixed wording, so ask it with an impossible tag.
+        let probe = serde_json::json!({ "type": "\u{0}" });
+        let err = match serde_json::from_value::<Box<dyn PlannerConfig>>(probe) {
+            Ok(_) => return Vec::new(),
+            Err(e) => e.to_string(),
+        };
+        parse_expected_variants(&err)
+    })
 }
 
 pub(crate) fn parse_expected_variants(msg: &str) -> Vec<String> {

@@ -93,6 +93,9 @@ pub struct SceneFile {
     /// Named start/goal regions for random configurations.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub zones: BTreeMap<String, Aabb>,
+    /// Plugin libraries to load before the agents are read (paths relative to the file).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plugins: Vec<String>,
     pub agents: Vec<AgentEntry>,
 }
 
@@ -254,7 +257,11 @@ pub struct AgentEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile: Option<String>,
     /// An inline planner; replaces the profile's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::plugin::de::planner_opt"
+    )]
     pub planner: Option<Arc<dyn PlannerConfig>>,
     /// Body radius (m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -296,6 +303,7 @@ pub struct Profile {
     /// Changes single fields of the scene's default perception.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perception: Option<PerceptionPatch>,
+    #[serde(deserialize_with = "crate::plugin::de::planner")]
     pub planner: Arc<dyn PlannerConfig>,
 }
 
@@ -367,6 +375,7 @@ impl Scene {
     /// relative to `dir` (the scene file's folder), then `IPGSIM_AGENTS_PATH`, then
     /// the built-in profiles.
     pub fn from_yaml(text: &str, origin: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
+        load_plugins(text, origin, dir)?;
         let parsed = yaml::parse::<SceneFile>(origin, text)?;
         Resolver {
             origin,
@@ -395,7 +404,11 @@ impl Scene {
                     file: self.source.clone(),
                     line: None,
                     column: None,
-                    path: format!("agents[{}].planner.{}", a.spec.id, e.field),
+                    // A plugin's config error has no field: it points at the planner.
+                    path: match e.field.as_str() {
+                        "" => format!("agents[{}].planner", a.spec.id),
+                        f => format!("agents[{}].planner.{f}", a.spec.id),
+                    },
                     message: e.message,
                 })
             })
@@ -420,6 +433,46 @@ impl Scene {
             message: e.to_string(),
         })
     }
+}
+
+/// Loads the plugins of `IPGSIM_PLUGIN_PATH` and the scene's `plugins:` list (relative
+/// to `dir`), so that its planner types are known before the agents are read.
+fn load_plugins(text: &str, origin: &str, dir: Option<&Path>) -> Result<(), SceneError> {
+    #[derive(Deserialize)]
+    struct PluginList {
+        #[serde(default)]
+        plugins: Vec<String>,
+    }
+    let whole = |file: &str, e: crate::plugin::PluginError| SceneError {
+        file: file.to_string(),
+        line: None,
+        column: None,
+        path: String::new(),
+        message: e.to_string(),
+    };
+    crate::plugin::load_env().map_err(|e| whole("IPGSIM_PLUGIN_PATH", e))?;
+    if !text.contains("plugins") {
+        return Ok(());
+    }
+    let list = yaml::parse::<PluginList>(origin, text)?;
+    for (k, name) in list.value.plugins.iter().enumerate() {
+        let p = match dir {
+            Some(d) if Path::new(name).is_relative() => d.join(name),
+            _ => PathBuf::from(name),
+        };
+        crate::plugin::load(&p).map_err(|e| {
+            let path = format!("plugins[{k}]");
+            let loc = list.spans.locate(&path);
+            SceneError {
+                file: origin.to_string(),
+                line: loc.map(|l| l.0),
+                column: loc.map(|l| l.1),
+                path,
+                message: e.to_string(),
+            }
+        })?;
+    }
+    Ok(())
 }
 
 /// The seed of agent `id`'s randomness: a SplitMix64 mix of the scene seed and the id.
@@ -575,6 +628,10 @@ impl Resolver<'_> {
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(0);
             let field = e.path.split(".planner.").nth(1).unwrap_or("").to_string();
+            let in_profile = match field.as_str() {
+                "" => "planner".to_string(),
+                f => format!("planner.{f}"),
+            };
             match scene.agents.get(i).and_then(|a| {
                 scene.file.agents[i]
                     .planner
@@ -585,7 +642,7 @@ impl Resolver<'_> {
                 // The planner came from a profile: point at the profile.
                 Some(profile) => {
                     let (_, src, spans) = &self.profiles[profile];
-                    let path = format!("planner.{field}");
+                    let path = in_profile;
                     let loc = spans.locate(&path);
                     SceneError {
                         file: src.clone(),
