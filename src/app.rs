@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use crate::builtin;
 use crate::output::{EpisodeReport, TrajectoryRecorder, render_svg, write_atomic};
 use crate::planner::registered_planner_types;
+use crate::plugin::PluginError;
 use crate::scene::{Scene, SceneError};
 
 /// A command failed.
@@ -13,6 +14,9 @@ pub enum AppError {
     /// The user's input is unusable (exit code 2).
     #[error("{0}")]
     BadInput(#[from] SceneError),
+    /// A plugin cannot be loaded (exit code 2).
+    #[error("{0}")]
+    Plugin(#[from] PluginError),
     /// Writing outputs failed (exit code 1).
     #[error("{path}: {source}")]
     Io {
@@ -26,7 +30,7 @@ impl AppError {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            AppError::BadInput(_) => 2,
+            AppError::BadInput(_) | AppError::Plugin(_) => 2,
             AppError::Io { .. } => 1,
         }
     }
@@ -146,4 +150,37 @@ pub fn validate(scene: &str) -> Result<String, AppError> {
 /// `ipgsim planners`: the registered planner types.
 pub fn planners() -> Vec<String> {
     registered_planner_types()
+}
+
+/// Loads the plugins of `IPGSIM_PLUGIN_PATH`, then `paths` (`--plugin`).
+pub fn load_plugins(paths: &[PathBuf]) -> Result<(), AppError> {
+    crate::plugin::load_env()?;
+    for p in paths {
+        crate::plugin::load(p)?;
+    }
+    Ok(())
+}
+
+/// `ipgsim plugins`: each loaded plugin planner type, its source and config schema.
+pub fn plugins() -> String {
+    let types = crate::plugin::plugin_types();
+    if types.is_empty() {
+        return "no plugins loaded (use --plugin PATH or IPGSIM_PLUGIN_PATH)\n".into();
+    }
+    let mut out = String::new();
+    for t in types {
+        let lib = &t.library;
+        out += &format!(
+            "{}\n  {}\n  from {} {} ({})\n  config schema: {}\n",
+            t.name,
+            t.description,
+            lib.name,
+            lib.version,
+            lib.path.display(),
+            serde_json::to_string_pretty(&t.config_schema)
+                .unwrap_or_default()
+                .replace('\n', "\n  ")
+        );
+    }
+    out
 }

@@ -15,6 +15,9 @@ use ipgsim::app;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Load a planner plugin (a dynamic library); repeatable. IPGSIM_PLUGIN_PATH adds more.
+    #[arg(long = "plugin", value_name = "PATH", global = true)]
+    plugins: Vec<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -40,6 +43,8 @@ enum Command {
     Validate { scene: String },
     /// List the registered planner types.
     Planners,
+    /// List the plugin planner types with their config schemas.
+    Plugins,
     /// List the built-in scenes and agent profiles.
     Builtins,
 }
@@ -53,7 +58,8 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    match dispatch(cli.command) {
+    let loaded = app::load_plugins(&cli.plugins).map_err(anyhow::Error::from);
+    match loaded.and_then(|()| dispatch(cli.command)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -99,6 +105,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 println!("{p}");
             }
         }
+        Command::Plugins => print!("{}", app::plugins()),
         Command::Builtins => {
             println!("scenes:   {}", ipgsim::builtin::scenario_names().join(", "));
             println!("profiles: {}", ipgsim::builtin::profile_names().join(", "));

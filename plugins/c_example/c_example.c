@@ -15,6 +15,11 @@
 
 #include "ipgsim_plugin.h"
 
+/* The planner type's name; -DC_SEEK_TYPE='"other"' builds a renamed copy (tests use it). */
+#ifndef C_SEEK_TYPE
+#define C_SEEK_TYPE "c_seek"
+#endif
+
 typedef struct {
     double speed; /* <= 0: use v_max */
     double gap;
@@ -45,7 +50,7 @@ static int number_field(const char *json, const char *key, double *out) {
 static char *manifest(void) {
     return dup_text(
         "{\"name\": \"c_example\", \"version\": \"0.1.0\", \"planners\": [{"
-        "\"type\": \"c_seek\","
+        "\"type\": \"" C_SEEK_TYPE "\","
         "\"description\": \"C example: straight at the goal, waits while someone is close ahead\","
         "\"config_schema\": {\"type\": \"object\", \"properties\": {"
         "\"speed\": {\"type\": \"number\", \"exclusiveMinimum\": 0, \"description\": \"m/s, default v_max\"},"
@@ -54,7 +59,7 @@ static char *manifest(void) {
 }
 
 static void *create(const char *type_name, const char *config_json, char **error_out) {
-    if (strcmp(type_name, "c_seek") != 0) {
+    if (strcmp(type_name, C_SEEK_TYPE) != 0) {
         *error_out = dup_text("c_example has no such planner type");
         return NULL;
     }
@@ -99,7 +104,11 @@ static char *plan(void *handle, const IpgsimObservation *o, IpgsimPlanOutput *ou
         double ahead = rx * hx + ry * hy;
         double side = fabs(-rx * hy + ry * hx);
         double clear = ahead - o->radius - a->radius;
-        if (ahead > 0.0 && side < o->radius + a->radius + 0.1 && clear < s->gap) speed = 0.0;
+        /* Stop while the gap ahead is less than wanted plus the braking distance. */
+        double v = o->ego.v > 0.0 ? o->ego.v : 0.0;
+        double brake = v * v / (2.0 * o->limits.a_max) + v * o->dt;
+        if (ahead > 0.0 && side < o->radius + a->radius + 0.1 && clear < s->gap + brake)
+            speed = 0.0;
     }
     double err = dist > 1e-9 ? wrap(atan2(dy, dx) - o->ego.theta) : 0.0;
     if (o->dynamics == IPGSIM_DYNAMICS_HOLONOMIC) {

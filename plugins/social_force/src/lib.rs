@@ -5,9 +5,13 @@
 //! - a **driving force** relaxing its velocity toward the desired velocity
 //!   `v0 * e_goal` within `relaxation_time`: `(v0 e - v) / tau`, with `v0` reduced
 //!   linearly inside `slowing_distance` of the goal so it arrives instead of orbiting;
-//! - a **repulsion from every visible agent** `A exp((r_ij - d_ij) / B) n_ij`, weighted
-//!   by the anisotropy `lambda + (1 - lambda) (1 + cos phi) / 2` (agents ahead count
-//!   more than agents behind);
+//! - a **repulsion from every visible agent**, the gradient of the potential
+//!   `A B exp((r_ij - b_ij) / B)` with the elliptical, velocity-dependent `b_ij` of
+//!   Johansson, Helbing & Shukla (2007, "specification II"): with `d = x_i - x_j` and
+//!   `y = (v_j - v_i) dt_a`, `2 b = sqrt((|d| + |d - y|)^2 - |y|^2)`, so agents on a
+//!   collision course push earlier than agents that pass by; for `dt_a = 0` it is the
+//!   circular `A exp((r_ij - d_ij) / B) n_ij`. It is weighted by the anisotropy
+//!   `lambda + (1 - lambda) (1 + cos phi) / 2` (agents ahead count more than behind);
 //! - a **repulsion from every obstacle and boundary side** `A_w exp((r_i - d_iW) / B_w)
 //!   n_iW` from its nearest point.
 //!
@@ -32,14 +36,17 @@ fn d_agent_strength() -> f64 {
 fn d_agent_range() -> f64 {
     0.4
 }
+fn d_anticipation_time() -> f64 {
+    1.0
+}
 fn d_anisotropy() -> f64 {
     0.5
 }
 fn d_obstacle_strength() -> f64 {
-    5.0
+    10.0
 }
 fn d_obstacle_range() -> f64 {
-    0.15
+    0.2
 }
 fn d_cutoff() -> f64 {
     3.0
@@ -70,14 +77,18 @@ pub struct SocialForceConfig {
     /// Agent repulsion range `B` (m). Default 0.4.
     #[serde(default = "d_agent_range")]
     pub agent_range: f64,
+    /// Anticipation time `dt_a` of the elliptical agent potential (s); 0 = circular.
+    /// Default 1.
+    #[serde(default = "d_anticipation_time")]
+    pub anticipation_time: f64,
     /// Anisotropy `lambda` in [0, 1]: weight of agents straight behind (1 = isotropic).
     /// Default 0.5.
     #[serde(default = "d_anisotropy")]
     pub anisotropy: f64,
-    /// Obstacle repulsion strength `A_w` (m/s^2). Default 5.
+    /// Obstacle repulsion strength `A_w` (m/s^2). Default 10.
     #[serde(default = "d_obstacle_strength")]
     pub obstacle_strength: f64,
-    /// Obstacle repulsion range `B_w` (m). Default 0.15.
+    /// Obstacle repulsion range `B_w` (m). Default 0.2.
     #[serde(default = "d_obstacle_range")]
     pub obstacle_range: f64,
     /// Surface distance beyond which agents and obstacles are ignored (m). Default 3.
@@ -114,6 +125,7 @@ impl SocialForceConfig {
             ("agent_strength", self.agent_strength),
             ("obstacle_strength", self.obstacle_strength),
             ("cutoff", self.cutoff),
+            ("anticipation_time", self.anticipation_time),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!("{name} must be >= 0 (got {v})"));
@@ -151,6 +163,7 @@ fn schema() -> serde_json::Value {
             "relaxation_time": num("relaxation time tau of the driving force (s)", d_relaxation_time()),
             "agent_strength": num("agent repulsion strength A (m/s^2)", d_agent_strength()),
             "agent_range": num("agent repulsion range B (m)", d_agent_range()),
+            "anticipation_time": num("anticipation time of the elliptical agent potential (s); 0 = circular", d_anticipation_time()),
             "anisotropy": num("weight lambda in [0, 1] of agents straight behind", d_anisotropy()),
             "obstacle_strength": num("obstacle repulsion strength A_w (m/s^2)", d_obstacle_strength()),
             "obstacle_range": num("obstacle repulsion range B_w (m)", d_obstacle_range()),
@@ -219,9 +232,24 @@ impl SocialForce {
             // cos of the angle between the ego's direction and the direction to the other.
             let cos_phi = -(n[0] * dir[0] + n[1] * dir[1]);
             let w = c.anisotropy + (1.0 - c.anisotropy) * 0.5 * (1.0 + cos_phi);
-            let m = c.agent_strength * ((r - d) / c.agent_range).exp() * w;
-            f[0] += m * n[0];
-            f[1] += m * n[1];
+            // Elliptical b and its gradient: db/dd = s / (4 b) (d/|d| + (d - y)/|d - y|).
+            let y = [
+                (a.vx - vx) * c.anticipation_time,
+                (a.vy - vy) * c.anticipation_time,
+            ];
+            let (ex, ey) = (dx - y[0], dy - y[1]);
+            let e_len = ex.hypot(ey);
+            let s = d + e_len;
+            let b = (0.5 * (s * s - y[0] * y[0] - y[1] * y[1]).max(0.0).sqrt()).max(1e-6);
+            let grad = if e_len > 1e-9 {
+                let k = s / (4.0 * b);
+                [k * (n[0] + ex / e_len), k * (n[1] + ey / e_len)]
+            } else {
+                n
+            };
+            let m = c.agent_strength * ((r - b) / c.agent_range).exp() * w;
+            f[0] += m * grad[0];
+            f[1] += m * grad[1];
         }
         for o in obs.obstacles {
             if o.distance - obs.radius > c.cutoff {
