@@ -36,7 +36,7 @@ fn default_gap() -> f64 {
 #[typetag::serde(name = "cruise")]
 impl PlannerConfig for CruiseConfig {
     fn build(&self, _ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
-        if !(self.speed > 0.0) {
+        if self.speed.is_nan() || self.speed <= 0.0 {
             return Err(ConfigError::new(
                 "speed",
                 format!("must be > 0 (got {})", self.speed),
