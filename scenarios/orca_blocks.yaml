@@ -15,6 +15,11 @@ obstacles:
   - {shape: polygon, name: block_ne, vertices: [[10.0, 40.0], [10.0, 10.0], [40.0, 10.0], [40.0, 40.0]]}
   - {shape: polygon, name: block_se, vertices: [[10.0, -40.0], [40.0, -40.0], [40.0, -10.0], [10.0, -10.0]]}
   - {shape: polygon, name: block_sw, vertices: [[-10.0, -40.0], [-10.0, -10.0], [-40.0, -10.0], [-40.0, -40.0]]}
+zones:
+  ne: {min: [50.0, 50.0], max: [100.0, 100.0]}
+  nw: {min: [-100.0, 50.0], max: [-50.0, 100.0]}
+  se: {min: [50.0, -100.0], max: [100.0, -50.0]}
+  sw: {min: [-100.0, -100.0], max: [-50.0, -50.0]}
 agents:
   - {name: a0, profile: orca_holonomic, radius: 2.0, planner: {type: orca, time_horizon: 5.0, time_horizon_obst: 5.0, neighbor_dist: 15.0, max_neighbors: 10, pref_speed: 1.0, follow_route: false}, start: {position: [55.0, 55.0], velocity: [0.0, 0.0]}, goal: {position: [-75.0, -75.0], tolerance: 20.0}}
   - {name: a1, profile: orca_holonomic, radius: 2.0, planner: {type: orca, time_horizon: 5.0, time_horizon_obst: 5.0, neighbor_dist: 15.0, max_neighbors: 10, pref_speed: 1.0, follow_route: false}, start: {position: [-55.0, 55.0], velocity: [0.0, 0.0]}, goal: {position: [75.0, -75.0], tolerance: 20.0}}

@@ -10,6 +10,11 @@ seed: 0
 on_collision: continue  # ORCA bodies may touch; collisions are counted, not fatal
 on_goal: stay
 boundary: {min: [-260.0, -260.0], max: [260.0, 260.0]}
+zones:
+  east: {min: [150.0, -60.0], max: [230.0, 60.0]}
+  west: {min: [-230.0, -60.0], max: [-150.0, 60.0]}
+  north: {min: [-60.0, 150.0], max: [60.0, 230.0]}
+  south: {min: [-60.0, -230.0], max: [60.0, -150.0]}
 agents:
   - {name: a0, profile: orca_holonomic, start: {position: [200.000000000, 0.000000000], velocity: [0.0, 0.0]}, goal: {position: [-200.000000000, -0.000000000]}}
   - {name: a1, profile: orca_holonomic, start: {position: [199.936837857, 5.026019089], velocity: [0.0, 0.0]}, goal: {position: [-199.936837857, -5.026019089]}}

@@ -231,6 +231,9 @@ impl Outcome {
     }
 }
 
+/// Overlaps smaller than this (m) are touching, not colliding: bodies that a planner keeps
+/// exactly in contact (ORCA does) differ from it only by rounding.
+pub const CONTACT_TOLERANCE: f64 = 1e-9;
 /// Surface-to-surface distance within which agent clearance is tracked (m).
 const CLEARANCE_SEARCH: f64 = 5.0;
 
@@ -551,7 +554,7 @@ impl Simulation {
                     let m = &mut self.metrics[i];
                     m.min_agent_clearance = m.min_agent_clearance.min(gap);
                 }
-                if j > i && gap < 0.0 {
+                if j > i && gap < -CONTACT_TOLERANCE {
                     contacts.insert((i, Contact::Agent(j)));
                     let pj = w.states[j].position();
                     let mid = 0.5 * (pi + pj);
@@ -566,15 +569,15 @@ impl Simulation {
                 m.min_obstacle_clearance = m.min_obstacle_clearance.min(d_obs.min(d_wall) - ri);
             }
             // Several obstacles may be touched; record each.
-            if d_obs < ri {
+            if d_obs < ri - CONTACT_TOLERANCE {
                 for (k, o) in w.map.obstacles.iter().enumerate() {
-                    if Some(k) == which || o.signed_distance(pi) < ri {
+                    if Some(k) == which || o.signed_distance(pi) < ri - CONTACT_TOLERANCE {
                         contacts.insert((i, Contact::Obstacle(k)));
                         new_events.push((i, Contact::Obstacle(k), pi));
                     }
                 }
             }
-            if d_wall < ri {
+            if d_wall < ri - CONTACT_TOLERANCE {
                 contacts.insert((i, Contact::Boundary));
                 new_events.push((i, Contact::Boundary, pi));
             }
