@@ -302,6 +302,19 @@ fn unknown_types_list_the_plugin_types_too() {
 }
 
 #[test]
+fn fields_before_type_are_read_for_builtin_and_plugin_types() {
+    social_force();
+    let s = common::scene(&one_agent("{heading_gain: 3, type: blind}")).unwrap();
+    assert_eq!(s.agents[0].planner_type(), "blind");
+    let e = scene_err(&one_agent("{heading_gian: 3, type: blind}"));
+    assert!(e.message.contains("unknown field `heading_gian`"), "{e}");
+    let s = common::scene(&one_agent("{desired_speed: 1, type: social_force}")).unwrap();
+    assert_eq!(s.agents[0].planner_type(), "social_force");
+    let e = scene_err(&one_agent("{desired_speed: 1}"));
+    assert!(e.message.contains("planner needs a `type`"), "{e}");
+}
+
+#[test]
 fn a_scene_loads_its_plugins_relative_to_its_file() {
     let lib = rust_plugin("social_force");
     let dir = tempfile::tempdir().unwrap();
