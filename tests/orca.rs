@@ -30,7 +30,15 @@ fn head_on_agents_each_take_half_and_keep_their_velocity_out() {
     let ego = body(0.0, 0.0, 1.0, 0.0);
     let other = body(4.0, 0.0, -1.0, 0.0);
     let mut out = Vec::new();
-    let n_obst = lines::build_lines(&ego, &Obstacles::default(), &[], &[other], &H, &mut out);
+    let n_obst = lines::build_lines(
+        &ego,
+        &Obstacles::default(),
+        &[],
+        &[],
+        &[other],
+        &H,
+        &mut out,
+    );
     assert_eq!((n_obst, out.len()), (0, 1));
     // Closing at 2 m/s with 3 m of gap inside a 2 s horizon: the current velocity is
     // inadmissible, and the quickest way out of the cone is sideways (the line runs along
@@ -40,7 +48,15 @@ fn head_on_agents_each_take_half_and_keep_their_velocity_out() {
     // Half the responsibility: the line passes through v + u/2, and the mirrored agent's
     // line is the mirror image.
     let mut back = Vec::new();
-    lines::build_lines(&other, &Obstacles::default(), &[], &[ego], &H, &mut back);
+    lines::build_lines(
+        &other,
+        &Obstacles::default(),
+        &[],
+        &[],
+        &[ego],
+        &H,
+        &mut back,
+    );
     assert!((out[0].point + back[0].point).norm() < 1e-12);
     assert!((out[0].direction + back[0].direction).norm() < 1e-12);
 }
@@ -50,7 +66,15 @@ fn overlapping_agents_separate_within_one_step() {
     let ego = body(0.0, 0.0, 0.0, 0.0);
     let other = body(0.8, 0.0, 0.0, 0.0); // 0.2 m overlap
     let mut out = Vec::new();
-    lines::build_lines(&ego, &Obstacles::default(), &[], &[other], &H, &mut out);
+    lines::build_lines(
+        &ego,
+        &Obstacles::default(),
+        &[],
+        &[],
+        &[other],
+        &H,
+        &mut out,
+    );
     // Moving apart at the rate that removes half the overlap in one step is admissible.
     assert!(out[0].violation(Vec2::new(-1.0, 0.0)) <= 1e-12);
     assert!(out[0].violation(Vec2::new(0.5, 0.0)) > 0.0);
@@ -75,7 +99,7 @@ fn obstacle_lines_stop_an_agent_driving_into_a_wall() {
         "only the facing edge is in range and seen: {edges:?}"
     );
     let mut out = Vec::new();
-    let n_obst = lines::build_lines(&ego, &obstacles, &edges, &[], &H, &mut out);
+    let n_obst = lines::build_lines(&ego, &obstacles, &edges, &[], &[], &H, &mut out);
     assert_eq!(n_obst, 1);
     for solver in [Solver::Lp2d, Solver::Clarabel] {
         let (v, how, _) = select_velocity(solver, &out, n_obst, 2.0, Vec2::new(2.0, 0.0), None);
@@ -175,39 +199,9 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
     let mut pos: Vec<Vec2> = (0..n).map(|i| sim.world().states[i].position()).collect();
     let goals: Vec<Vec2> = pos.iter().map(|p| -p).collect();
     let mut vel = vec![Vec2::zeros(); n];
-    let h = Horizons {
-        agents: 10.0,
-        obstacles: 10.0,
-        step: 0.25,
-    };
     for k in 0..200 {
         let new: Vec<Vec2> = (0..n)
-            .map(|i| {
-                let ego = Body {
-                    position: pos[i],
-                    velocity: vel[i],
-                    radius: 1.5,
-                };
-                let mut near: Vec<(f64, usize)> = (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| ((pos[j] - pos[i]).norm_squared(), j))
-                    .filter(|&(d, _)| d < 15.0 * 15.0)
-                    .collect();
-                near.sort_by(|a, b| a.0.total_cmp(&b.0));
-                let nb: Vec<Body> = near
-                    .iter()
-                    .take(10)
-                    .map(|&(_, j)| Body {
-                        position: pos[j],
-                        velocity: vel[j],
-                        radius: 1.5,
-                    })
-                    .collect();
-                let mut out = Vec::new();
-                let no = lines::build_lines(&ego, &Obstacles::default(), &[], &nb, &h, &mut out);
-                let pref = ipgsim::orca::preferred_velocity(pos[i], goals[i], 1.0);
-                select_velocity(Solver::Lp2d, &out, no, 2.0, pref, None).0
-            })
+            .map(|i| common::rvo2_example_velocity(&pos, &vel, goals[i], i, Solver::Lp2d).1)
             .collect();
         for i in 0..n {
             vel[i] = new[i];

@@ -3,9 +3,10 @@
 //! the new velocities must match to 1e-6, with both solvers, including the fallback cases.
 
 use ipgsim::geometry::Vec2;
-use ipgsim::orca::{
-    Body, Horizons, Obstacles, Selection, Solver, lines, preferred_velocity, select_velocity,
-};
+mod common;
+
+use common::rvo2_example_velocity;
+use ipgsim::orca::{Selection, Solver};
 
 struct Row {
     pos: Vec2,
@@ -38,10 +39,8 @@ fn load() -> Vec<Vec<Row>> {
     steps
 }
 
+/// RVO2's example radius (m), as in [`rvo2_example_velocity`].
 const RADIUS: f64 = 1.5;
-const MAX_SPEED: f64 = 2.0;
-const NEIGHBOR_DIST: f64 = 15.0;
-const MAX_NEIGHBORS: usize = 10;
 
 /// One agent's new velocity from the recorded state of step `k`; each `(j, f)` of `nudge`
 /// moves neighbour `j` radially to `f` times the combined radius.
@@ -52,44 +51,17 @@ fn replay(
     solver: Solver,
     nudge: &[(usize, f64)],
 ) -> (Vec2, Vec2, Selection) {
-    let ego = Body {
-        position: state[i].pos,
-        velocity: state[i].vel,
-        radius: RADIUS,
-    };
-    let mut near: Vec<(f64, usize)> = state
+    let ego = state[i].pos;
+    let pos: Vec<Vec2> = state
         .iter()
         .enumerate()
-        .filter(|&(j, _)| j != i)
-        .map(|(j, r)| ((r.pos - ego.position).norm_squared(), j))
-        .filter(|&(d, _)| d < NEIGHBOR_DIST * NEIGHBOR_DIST)
-        .collect();
-    near.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let neighbours: Vec<Body> = near
-        .iter()
-        .take(MAX_NEIGHBORS)
-        .map(|&(_, j)| Body {
-            position: match nudge.iter().find(|n| n.0 == j) {
-                Some(&(_, f)) => {
-                    let d = state[j].pos - ego.position;
-                    ego.position + d * (f * 2.0 * RADIUS / d.norm())
-                }
-                None => state[j].pos,
-            },
-            velocity: state[j].vel,
-            radius: RADIUS,
+        .map(|(j, r)| match nudge.iter().find(|n| n.0 == j) {
+            Some(&(_, f)) => ego + (r.pos - ego) * (f * 2.0 * RADIUS / (r.pos - ego).norm()),
+            None => r.pos,
         })
         .collect();
-    let h = Horizons {
-        agents: 10.0,
-        obstacles: 10.0,
-        step: 0.25,
-    };
-    let mut out = Vec::new();
-    let n_obst = lines::build_lines(&ego, &Obstacles::default(), &[], &neighbours, &h, &mut out);
-    let pref = preferred_velocity(ego.position, goals[i], 1.0);
-    let (v, how, _) = select_velocity(solver, &out, n_obst, MAX_SPEED, pref, None);
-    (pref, v, how)
+    let vel: Vec<Vec2> = state.iter().map(|r| r.vel).collect();
+    rvo2_example_velocity(&pos, &vel, goals[i], i, solver)
 }
 
 fn check(solver: Solver, tol: f64) {

@@ -359,21 +359,7 @@ impl Dynamics for Game {
         }
     }
     fn jacobians(&self, x: &[f64], _u: &[f64], fx: &mut DMatrix<f64>, fu: &mut DMatrix<f64>) {
-        let dt = self.dt;
-        for i in 0..self.n() {
-            let o = 4 * i;
-            let (th, v) = (x[o + 2], x[o + 3]);
-            let (s, c) = th.sin_cos();
-            for k in 0..4 {
-                fx[(o + k, o + k)] = 1.0;
-            }
-            fx[(o, o + 2)] = -dt * v * s;
-            fx[(o, o + 3)] = dt * c;
-            fx[(o + 1, o + 2)] = dt * v * c;
-            fx[(o + 1, o + 3)] = dt * s;
-            fu[(o + 2, 2 * i + 1)] = dt;
-            fu[(o + 3, 2 * i)] = dt;
-        }
+        self.jacobian_entries(x, |r, c, v| fx[(r, c)] = v, |r, c, v| fu[(r, c)] = v);
     }
 
     fn jacobian_nonzeros(
@@ -383,30 +369,48 @@ impl Dynamics for Game {
         fx: &mut Vec<(usize, usize, f64)>,
         fu: &mut Vec<(usize, usize, f64)>,
     ) -> bool {
+        self.jacobian_entries(
+            x,
+            |r, c, v| {
+                if v != 0.0 {
+                    fx.push((r, c, v));
+                }
+            },
+            |r, c, v| {
+                if v != 0.0 {
+                    fu.push((r, c, v));
+                }
+            },
+        );
+        true
+    }
+}
+
+impl Game {
+    /// Every structurally nonzero entry of `df/dx` and `df/du`, in column-major order: the
+    /// one source of both the dense and the sparse Jacobians.
+    fn jacobian_entries(
+        &self,
+        x: &[f64],
+        mut fx: impl FnMut(usize, usize, f64),
+        mut fu: impl FnMut(usize, usize, f64),
+    ) {
         let dt = self.dt;
-        let mut push = |r: usize, c: usize, v: f64| {
-            if v != 0.0 {
-                fx.push((r, c, v));
-            }
-        };
         for i in 0..self.n() {
             let o = 4 * i;
             let (th, v) = (x[o + 2], x[o + 3]);
             let (s, c) = th.sin_cos();
-            push(o, o, 1.0);
-            push(o + 1, o + 1, 1.0);
-            push(o, o + 2, -dt * v * s);
-            push(o + 1, o + 2, dt * v * c);
-            push(o + 2, o + 2, 1.0);
-            push(o, o + 3, dt * c);
-            push(o + 1, o + 3, dt * s);
-            push(o + 3, o + 3, 1.0);
-            if dt != 0.0 {
-                fu.push((o + 3, 2 * i, dt));
-                fu.push((o + 2, 2 * i + 1, dt));
-            }
+            fx(o, o, 1.0);
+            fx(o + 1, o + 1, 1.0);
+            fx(o, o + 2, -dt * v * s);
+            fx(o + 1, o + 2, dt * v * c);
+            fx(o + 2, o + 2, 1.0);
+            fx(o, o + 3, dt * c);
+            fx(o + 1, o + 3, dt * s);
+            fx(o + 3, o + 3, 1.0);
+            fu(o + 3, 2 * i, dt);
+            fu(o + 2, 2 * i + 1, dt);
         }
-        true
     }
 }
 
@@ -758,6 +762,39 @@ mod tests {
         assert_eq!(sx, dense_x);
         assert_eq!(su, dense_u);
         assert!(sx.len() > nx, "the heading/speed couplings are present");
+    }
+
+    #[test]
+    fn dynamics_jacobians_equal_central_differences() {
+        use crate::ilqr::Dynamics;
+        let g = base();
+        let x = g.x0();
+        let u: Vec<f64> = (0..2 * g.n()).map(|k| 0.1 * k as f64 - 0.3).collect();
+        let (nx, nu) = (g.state_dim(), g.control_dim());
+        let (mut fx, mut fu) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nu));
+        g.jacobians(&x, &u, &mut fx, &mut fu);
+        let h = 1e-6;
+        let step = |x: &[f64], u: &[f64]| {
+            let mut n = vec![0.0; nx];
+            g.step(x, u, &mut n);
+            n
+        };
+        for c in 0..nx + nu {
+            let (mut xp, mut xm, mut up, mut um) = (x.clone(), x.clone(), u.clone(), u.clone());
+            if c < nx {
+                xp[c] += h;
+                xm[c] -= h;
+            } else {
+                up[c - nx] += h;
+                um[c - nx] -= h;
+            }
+            let (p, m) = (step(&xp, &up), step(&xm, &um));
+            for r in 0..nx {
+                let fd = (p[r] - m[r]) / (2.0 * h);
+                let an = if c < nx { fx[(r, c)] } else { fu[(r, c - nx)] };
+                assert!((fd - an).abs() < 1e-7, "d f{r} / d{c}: {an} vs {fd}");
+            }
+        }
     }
 
     #[test]

@@ -149,12 +149,17 @@ fn dist_sq_point_segment(a: Vec2, b: Vec2, c: Vec2) -> f64 {
     }
 }
 
-/// The obstacle edges (index of their first vertex) an agent at `p` must consider: it is
-/// on their outer side and within `range` (m), nearest first (stable for ties).
-pub fn obstacle_neighbours(obstacles: &Obstacles, p: Vec2, range: f64, out: &mut Vec<usize>) {
+/// The obstacle edges an agent at `p` must consider, as `(squared distance, index of the
+/// edge's first vertex)`: it is on their outer side and within `range` (m), nearest first
+/// (stable for ties).
+pub fn obstacle_neighbours(
+    obstacles: &Obstacles,
+    p: Vec2,
+    range: f64,
+    out: &mut Vec<(f64, usize)>,
+) {
     out.clear();
     let range_sq = range * range;
-    let mut found: Vec<(f64, usize)> = Vec::new();
     for (i, v) in obstacles.vertices.iter().enumerate() {
         let q = obstacles.vertices[v.next].point;
         if left_of(v.point, q, p) >= 0.0 {
@@ -162,28 +167,28 @@ pub fn obstacle_neighbours(obstacles: &Obstacles, p: Vec2, range: f64, out: &mut
         }
         let d = dist_sq_point_segment(v.point, q, p);
         if d < range_sq {
-            found.push((d, i));
+            out.push((d, i));
         }
     }
-    found.sort_by(|a, b| a.0.total_cmp(&b.0));
-    out.extend(found.into_iter().map(|(_, i)| i));
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
 }
 
-/// Appends the ORCA lines of `ego`: polygon edges (`edges`, from [`obstacle_neighbours`])
-/// and discs first, then one line per neighbour. Returns the number of obstacle lines.
-///
-/// Obstacles are static and take full responsibility; each neighbour takes half.
+/// Writes the ORCA lines of `ego` into `out` and returns how many are obstacle lines (they
+/// come first and are kept hard): polygon `edges` (from [`obstacle_neighbours`]), the map's
+/// discs and `statics` (agents that will not move again), all with full responsibility;
+/// then one line per moving neighbour, taking half.
 pub fn build_lines(
     ego: &Body,
     obstacles: &Obstacles,
-    edges: &[usize],
+    edges: &[(f64, usize)],
+    statics: &[Body],
     neighbours: &[Body],
     h: &Horizons,
     out: &mut Vec<Line>,
 ) -> usize {
     out.clear();
     let inv_obst = 1.0 / h.obstacles;
-    for &e in edges {
+    for &(_, e) in edges {
         if let Some(line) = edge_line(ego, obstacles, e, inv_obst, out) {
             out.push(line);
         }
@@ -194,7 +199,10 @@ pub fn build_lines(
             velocity: Vec2::zeros(),
             radius: r,
         };
-        out.push(pair_line(ego, &disc, 1.0 / h.obstacles, 1.0 / h.step, 1.0));
+        out.push(pair_line(ego, &disc, inv_obst, 1.0 / h.step, 1.0));
+    }
+    for o in statics {
+        out.push(pair_line(ego, o, 1.0 / h.agents, 1.0 / h.step, 1.0));
     }
     let n_obst = out.len();
     for o in neighbours {

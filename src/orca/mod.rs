@@ -117,9 +117,13 @@ pub fn select_velocity(
 
 /// The reference library's preferred velocity: toward `target`, shortened to `speed`.
 pub fn preferred_velocity(position: Vec2, target: Vec2, speed: f64) -> Vec2 {
-    let d = target - position;
-    let n = d.norm();
-    if n > speed { d * (speed / n) } else { d }
+    at_most(target - position, speed)
+}
+
+/// `v` shortened to length `speed` when longer.
+fn at_most(v: Vec2, speed: f64) -> Vec2 {
+    let n = v.norm();
+    if n > speed { v * (speed / n) } else { v }
 }
 
 fn d_horizon() -> f64 {
@@ -255,6 +259,7 @@ impl PlannerConfig for OrcaConfig {
             route: Vec::new(),
             next: 0,
             edges: Vec::new(),
+            statics: Vec::new(),
             neighbours: Vec::new(),
             lines: Vec::new(),
         }))
@@ -271,7 +276,9 @@ pub struct Orca {
     obstacles: Option<Obstacles>,
     route: Vec<Vec2>,
     next: usize,
-    edges: Vec<usize>,
+    /// Per-step buffers, kept to avoid allocating in the step.
+    edges: Vec<(f64, usize)>,
+    statics: Vec<Body>,
     neighbours: Vec<Body>,
     lines: Vec<Line>,
 }
@@ -318,14 +325,7 @@ impl Orca {
             .map(|plan| plan.trajectory[1].velocity())
             .filter(|v| !far || v.norm() > 0.05 * self.pref_speed);
         match planned {
-            Some(v) => {
-                let n = v.norm();
-                if n > self.pref_speed {
-                    v * (self.pref_speed / n)
-                } else {
-                    v
-                }
-            }
+            Some(v) => at_most(v, self.pref_speed),
             None => self.holonomic_preference(obs),
         }
     }
@@ -345,51 +345,41 @@ impl Planner for Orca {
         let max_speed = ego.limits.v_max;
         let obst_range = self.cfg.time_horizon_obst * max_speed + ego.radius;
         lines::obstacle_neighbours(obstacles, body.position, obst_range, &mut self.edges);
-        // Others arrive nearest first; static ones will not reciprocate, so they are
-        // discs the ego avoids alone.
+        // Others arrive nearest first; static ones will not reciprocate, so the ego avoids
+        // them alone.
         self.neighbours.clear();
-        let mut static_discs = Vec::new();
+        self.statics.clear();
         for o in obs
             .others
             .iter()
             .filter(|o| (o.state.position() - body.position).norm() < self.cfg.neighbor_dist)
             .take(self.cfg.max_neighbors)
         {
-            let b = Body {
-                position: o.state.position(),
-                velocity: if o.is_static {
-                    Vec2::zeros()
-                } else {
-                    o.state.velocity()
-                },
-                radius: o.radius,
-            };
-            if o.is_static {
-                static_discs.push(b);
+            let (list, velocity) = if o.is_static {
+                (&mut self.statics, Vec2::zeros())
             } else {
-                self.neighbours.push(b);
-            }
+                (&mut self.neighbours, o.state.velocity())
+            };
+            list.push(Body {
+                position: o.state.position(),
+                velocity,
+                radius: o.radius,
+            });
         }
         let h = Horizons {
             agents: self.cfg.time_horizon,
             obstacles: self.cfg.time_horizon_obst,
             step: obs.dt,
         };
-        let obstacles = self.obstacles.as_ref().expect("built above");
-        let mut n_obst = lines::build_lines(
+        let n_obst = lines::build_lines(
             &body,
             obstacles,
             &self.edges,
+            &self.statics,
             &self.neighbours,
             &h,
             &mut self.lines,
         );
-        // Static agents: full responsibility, among the hard lines.
-        for (k, d) in static_discs.iter().enumerate() {
-            let line = lines::pair_line(&body, d, 1.0 / h.agents, 1.0 / h.step, 1.0);
-            self.lines.insert(n_obst + k, line);
-        }
-        n_obst += static_discs.len();
 
         let preferred = match ego.dynamics {
             Dynamics::Holonomic => self.holonomic_preference(obs),
