@@ -226,9 +226,7 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
 #[test]
 fn orca_blocks_agents_never_enter_the_blocks() {
     let path = common::root().join("scenarios/orca_blocks.yaml");
-    let text = std::fs::read_to_string(&path)
-        .unwrap()
-        .replace("follow_route: false}", "follow_route: false, solver: lp2d}");
+    let text = std::fs::read_to_string(&path).unwrap();
     let s = scene(&text).unwrap();
     let mut sim = s.simulation().unwrap();
     let end = sim.run(|_| {});
