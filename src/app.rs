@@ -17,6 +17,9 @@ pub enum AppError {
     /// A plugin cannot be loaded (exit code 2).
     #[error("{0}")]
     Plugin(#[from] PluginError),
+    /// An evaluation's records are unusable (exit code 2).
+    #[error("{0}")]
+    Eval(crate::eval::EvalError),
     /// Writing outputs failed (exit code 1).
     #[error("{path}: {source}")]
     Io {
@@ -31,6 +34,8 @@ impl AppError {
     pub fn exit_code(&self) -> i32 {
         match self {
             AppError::BadInput(_) | AppError::Plugin(_) => 2,
+            AppError::Eval(crate::eval::EvalError::Io { .. }) => 1,
+            AppError::Eval(_) => 2,
             AppError::Io { .. } => 1,
         }
     }
@@ -183,4 +188,55 @@ pub fn plugins() -> String {
         );
     }
     out
+}
+
+impl From<crate::eval::EvalError> for AppError {
+    fn from(e: crate::eval::EvalError) -> Self {
+        match e {
+            crate::eval::EvalError::BadInput(s) => AppError::BadInput(s),
+            crate::eval::EvalError::Io { path, source } => AppError::Io { path, source },
+            other => AppError::Eval(other),
+        }
+    }
+}
+
+/// `ipgsim sample`: a concrete scene sampled from `scene`'s zones, as YAML (written
+/// atomically to `out` when given).
+pub fn sample(
+    scene: &str,
+    spec: &crate::eval::SampleSpec,
+    seed: u64,
+    steps: Option<u64>,
+    out: Option<&Path>,
+) -> Result<String, AppError> {
+    let s = load_scene(Some(scene), None, steps)?;
+    let file = crate::eval::sample(&s, spec, seed)?;
+    // Checked like any scene file before it is handed out.
+    Scene::from_file(&file, &format!("{}#seed{seed}", s.source), s.dir.as_deref())?;
+    let yaml = format!(
+        "# Sampled by ipgsim {}: ipgsim sample {scene} --seed {seed}{}{}{}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        if spec.mix.is_empty() {
+            String::new()
+        } else {
+            format!(" --mix {}", spec.mix.join(","))
+        },
+        spec.agents
+            .map(|n| format!(" --agents {n}"))
+            .unwrap_or_default(),
+        spec.ablate
+            .iter()
+            .map(|a| format!(" --ablate {a}"))
+            .collect::<String>(),
+        file.to_yaml()?
+    );
+    if let Some(p) = out {
+        write_atomic(p, yaml.as_bytes()).map_err(io(p))?;
+    }
+    Ok(yaml)
+}
+
+/// `ipgsim eval`: see [`crate::eval::evaluate`].
+pub fn eval(opts: &crate::eval::EvalOptions) -> Result<crate::eval::EvalReport, AppError> {
+    Ok(crate::eval::evaluate(opts)?)
 }

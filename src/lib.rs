@@ -25,6 +25,7 @@ pub mod agent;
 pub mod app;
 pub mod builtin;
 pub mod dynamics;
+pub mod eval;
 pub mod geometry;
 pub mod ilqr;
 pub mod ipg;

@@ -39,6 +39,60 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Sample a random interactive configuration from a scene's zones; prints the scene.
+    Sample {
+        /// Scene file or built-in scene name (needs at least two zones).
+        scene: String,
+        /// Seed of the configuration (and of the episode).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Agent profiles given to the sampled agents in order, cycling (default: the scene's agents).
+        #[arg(long, value_delimiter = ',')]
+        mix: Vec<String>,
+        /// Number of agents (default: as many as the scene has).
+        #[arg(long)]
+        agents: Option<usize>,
+        /// Switch an IPG strategy off (repeatable).
+        #[arg(long)]
+        ablate: Vec<String>,
+        /// Replace the scene's max_steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Write the scene to this file instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run many sampled episodes of a scene for agent mixes and ablations; writes
+    /// DIR/episodes.jsonl (resumable), DIR/summary.{md,csv,svg}.
+    Eval {
+        /// Scene file or built-in scene name (needs at least two zones).
+        scene: String,
+        /// An agent mix: profiles given to the sampled agents in order, cycling;
+        /// repeat to compare mixes (default: the scene's agents).
+        #[arg(long)]
+        mix: Vec<String>,
+        /// Agents per episode (default: as many as the scene has).
+        #[arg(long)]
+        agents: Option<usize>,
+        /// Seeds: A..B (B excluded), A..=B, or N (= 0..N).
+        #[arg(long, default_value = "0..20", value_parser = parse_seeds)]
+        seeds: std::ops::Range<u64>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also run every mix with this IPG strategy switched off (repeatable).
+        #[arg(long)]
+        ablate: Vec<String>,
+        /// Replace the scene's max_steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Skip the solo runs behind the extra_time metric (faster).
+        #[arg(long)]
+        no_solo: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Check a scene file; exit 0 when usable, 2 with the error otherwise.
     Validate { scene: String },
     /// List the registered planner types.
@@ -99,6 +153,68 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 r.out_dir.display()
             );
         }
+        Command::Sample {
+            scene,
+            seed,
+            mix,
+            agents,
+            ablate,
+            steps,
+            out,
+        } => {
+            let spec = ipgsim::eval::SampleSpec {
+                mix,
+                agents,
+                ablate,
+            };
+            let yaml = app::sample(&scene, &spec, seed, steps, out.as_deref())?;
+            match out {
+                Some(p) => println!("wrote {}", p.display()),
+                None => print!("{yaml}"),
+            }
+        }
+        Command::Eval {
+            scene,
+            mix,
+            agents,
+            seeds,
+            out,
+            ablate,
+            steps,
+            no_solo,
+            threads,
+        } => {
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()?;
+            }
+            let opts = ipgsim::eval::EvalOptions {
+                scene,
+                mixes: mix
+                    .iter()
+                    .map(|m| m.split(',').map(|p| p.trim().to_string()).collect())
+                    .collect(),
+                agents,
+                seeds,
+                out,
+                ablate,
+                steps,
+                solo: !no_solo,
+                metrics: Default::default(),
+                progress: true,
+            };
+            let t0 = std::time::Instant::now();
+            let r = app::eval(&opts)?;
+            print!("{}", r.markdown);
+            println!(
+                "\n{} episodes run, {} resumed, in {:.1} s; wrote {}/{{episodes.jsonl,summary.md,summary.csv,summary.svg}}",
+                r.ran,
+                r.resumed,
+                t0.elapsed().as_secs_f64(),
+                opts.out.display()
+            );
+        }
         Command::Validate { scene } => println!("{}", app::validate(&scene)?),
         Command::Planners => {
             for p in app::planners() {
@@ -112,4 +228,26 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `A..B` (B excluded), `A..=B`, or `N` (= `0..N`).
+fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("`{t}` is not a seed (a whole number >= 0)"))
+    };
+    let r = if let Some((a, b)) = s.split_once("..=") {
+        num(a)?..num(b)?.checked_add(1).ok_or("seed too large")?
+    } else if let Some((a, b)) = s.split_once("..") {
+        num(a)?..num(b)?
+    } else {
+        0..num(s)?
+    };
+    if r.is_empty() {
+        return Err(format!(
+            "`{s}` holds no seed; write A..B with A < B (B excluded)"
+        ));
+    }
+    Ok(r)
 }

@@ -11,4 +11,4 @@ pub mod reference;
 pub use game::{
     CostTerms, Game, GameAgent, GameConstraints, InputBounds, ObstacleShape, ObstacleTerm, Walls,
 };
-pub use planner::{IpgConfig, IpgPlanner};
+pub use planner::{IpgConfig, IpgPlanner, STRATEGIES};

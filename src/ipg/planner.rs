@@ -449,8 +449,32 @@ impl IpgConfig {
     }
 }
 
+/// The strategies of the `ipg` planner that `ipgsim eval --ablate` can switch off
+/// (paper, Appendix B): `multiple_solutions`, `adaptive_safety`, `conservative`,
+/// `deadlock` (detection and resolution), `randomize` (per-agent parameter ranges).
+pub const STRATEGIES: &[&str] = &[
+    "multiple_solutions",
+    "adaptive_safety",
+    "conservative",
+    "deadlock",
+    "randomize",
+];
+
 #[typetag::serde(name = "ipg")]
 impl PlannerConfig for IpgConfig {
+    fn without_strategy(&self, strategy: &str) -> Option<std::sync::Arc<dyn PlannerConfig>> {
+        let mut c = self.clone();
+        match strategy {
+            "multiple_solutions" => c.multiple_solutions.enabled = false,
+            "adaptive_safety" => c.adaptive_safety.enabled = false,
+            "conservative" => c.conservative.enabled = false,
+            "deadlock" => c.deadlock.enabled = false,
+            "randomize" => c.randomize = Randomize::default(),
+            _ => return None,
+        }
+        Some(std::sync::Arc::new(c))
+    }
+
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
         self.validate()?;
         if ctx.dynamics != Model::Unicycle {

@@ -15,6 +15,7 @@ pub use external::{External, ExternalConfig, WhenUnset};
 use crate::agent::{AgentId, Goal};
 use crate::dynamics::{Control, Dynamics, Limits, State};
 use crate::map::Map;
+use std::sync::Arc;
 
 /// The ego agent as it knows itself.
 #[derive(Debug, Clone, Copy)]
@@ -160,6 +161,14 @@ impl ConfigError {
 pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
     /// Checks the parameters and makes a planner for one agent.
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError>;
+
+    /// This configuration with the behaviour strategy `strategy` switched off (for
+    /// ablations, `ipgsim eval --ablate`), or `None` when the planner has no such strategy.
+    /// The `ipg` planner's strategies are [`crate::ipg::STRATEGIES`].
+    fn without_strategy(&self, strategy: &str) -> Option<Arc<dyn PlannerConfig>> {
+        let _ = strategy;
+        None
+    }
 }
 
 /// The planner type names scenes may use: those linked into this binary (built-ins and

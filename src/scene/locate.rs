@@ -118,18 +118,23 @@ impl<'de> Deserialize<'de> for Key {
 /// A parsed document's span tree.
 #[derive(Debug)]
 pub struct SpanTree {
-    root: Spanned<Node>,
+    root: Option<Spanned<Node>>,
 }
 
 impl SpanTree {
     pub fn new(root: Spanned<Node>) -> Self {
-        Self { root }
+        Self { root: Some(root) }
+    }
+
+    /// A tree that locates nothing (for values not read from a file).
+    pub fn empty() -> Self {
+        Self { root: None }
     }
 
     /// Line and column (1-based) of the node at `path` (`agents[1].start.position[0]`),
     /// or of its deepest existing ancestor.
     pub fn locate(&self, path: &str) -> Option<(u64, u64)> {
-        let mut node = &self.root;
+        let mut node = self.root.as_ref()?;
         for seg in segments(path) {
             let next = match (&node.value, seg) {
                 (Node::Map(entries), Seg::Field(name)) => {

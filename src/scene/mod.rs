@@ -99,6 +99,19 @@ pub struct SceneFile {
     pub agents: Vec<AgentEntry>,
 }
 
+impl SceneFile {
+    /// The file as YAML (what `ipgsim sample` writes); reading it back gives the same scene.
+    pub fn to_yaml(&self) -> Result<String, SceneError> {
+        yaml::to_string(self).map_err(|message| SceneError {
+            file: self.name.clone(),
+            line: None,
+            column: None,
+            path: String::new(),
+            message: format!("cannot write the scene as YAML: {message}"),
+        })
+    }
+}
+
 /// An obstacle as written: a shape with an optional name.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
@@ -305,6 +318,44 @@ pub struct Profile {
     pub perception: Option<PerceptionPatch>,
     #[serde(deserialize_with = "crate::plugin::de::planner")]
     pub planner: Arc<dyn PlannerConfig>,
+    /// Ranges drawn per agent when scenes are sampled (`ipgsim sample`, `ipgsim eval`);
+    /// ignored by scenes that name the profile directly.
+    #[serde(default, skip_serializing_if = "ProfileRandomize::is_empty")]
+    pub randomize: ProfileRandomize,
+}
+
+/// Uniform ranges `[low, high]` of body parameters, drawn per sampled agent and written
+/// into the concrete scene (the planner's own `randomize` covers planner parameters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileRandomize {
+    /// Body radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<[f64; 2]>,
+    /// Largest forward speed (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<[f64; 2]>,
+    /// Largest acceleration (m/s^2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_max: Option<[f64; 2]>,
+    /// Largest turn rate (rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_max: Option<[f64; 2]>,
+}
+
+impl ProfileRandomize {
+    pub fn is_empty(&self) -> bool {
+        self.fields().iter().all(|(_, r)| r.is_none())
+    }
+    /// `(field name, range)` in a fixed order (the order values are drawn in).
+    pub fn fields(&self) -> [(&'static str, Option<[f64; 2]>); 4] {
+        [
+            ("radius", self.radius),
+            ("v_max", self.v_max),
+            ("a_max", self.a_max),
+            ("w_max", self.w_max),
+        ]
+    }
 }
 
 /// One agent of a loaded scene, fully resolved.
@@ -338,6 +389,8 @@ pub struct Scene {
     pub agents: Vec<SceneAgent>,
     /// The file as written (for writing concrete variants of it).
     pub file: SceneFile,
+    /// The folder of the scene file (profiles are looked up relative to it).
+    pub dir: Option<PathBuf>,
 }
 
 impl Scene {
@@ -371,6 +424,16 @@ impl Scene {
         Self::from_yaml(&text, path_or_name, path.parent())
     }
 
+    /// Checks and resolves a scene built in memory (e.g. sampled), as if read from a file
+    /// named `origin` in `dir`: it goes through YAML so it is checked exactly like a file.
+    pub fn from_file(
+        file: &SceneFile,
+        origin: &str,
+        dir: Option<&Path>,
+    ) -> Result<Scene, SceneError> {
+        Self::from_yaml(&file.to_yaml()?, origin, dir)
+    }
+
     /// Parses scene YAML. `origin` names it in errors; profiles are looked up
     /// relative to `dir` (the scene file's folder), then `IPGSIM_AGENTS_PATH`, then
     /// the built-in profiles.
@@ -384,6 +447,22 @@ impl Scene {
             profiles: BTreeMap::new(),
         }
         .resolve(parsed.value)
+    }
+
+    /// Finds and checks the agent profile `name` as this scene's agents would (beside the
+    /// scene file, `../agents`, `IPGSIM_AGENTS_PATH`, the built-ins). Returns the profile
+    /// and its text.
+    pub fn profile(&self, name: &str) -> Result<(Profile, String), SceneError> {
+        let spans = SpanTree::empty();
+        let mut r = Resolver {
+            origin: &self.source,
+            spans: &spans,
+            dir: self.dir.as_deref(),
+            profiles: BTreeMap::new(),
+        };
+        let p = r.profile("profile", name)?;
+        let text = r.find_profile(name).map(|(t, _)| t).unwrap_or_default();
+        Ok((p, text))
     }
 
     /// Builds one planner per agent.
@@ -618,6 +697,7 @@ impl Resolver<'_> {
             zones: file.zones.clone(),
             agents,
             file,
+            dir: self.dir.map(Path::to_path_buf),
         };
         // Building the planners checks their parameters.
         scene.build_planners().map_err(|e| {
@@ -880,6 +960,16 @@ impl Resolver<'_> {
         p.limits.apply(&mut l);
         if let Err((field, e)) = l.validate() {
             return Err(perr(&format!("limits.{field}"), e.to_string()));
+        }
+        for (field, range) in p.randomize.fields() {
+            if let Some([lo, hi]) = range
+                && !(lo > 0.0 && lo <= hi)
+            {
+                return Err(perr(
+                    &format!("randomize.{field}"),
+                    format!("must be [low, high] with 0 < low <= high (got [{lo}, {hi}])"),
+                ));
+            }
         }
         self.profiles
             .insert(name.to_string(), (p.clone(), src, parsed.spans));

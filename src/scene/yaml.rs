@@ -25,6 +25,11 @@ pub fn parse<T: DeserializeOwned>(file: &str, text: &str) -> Result<Parsed<T>, S
     })
 }
 
+/// Writes `value` as YAML.
+pub fn to_string<T: serde::Serialize>(value: &T) -> Result<String, String> {
+    serde_saphyr::to_string(value).map_err(|e| e.to_string())
+}
+
 fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneError> {
     let mut path = String::new();
     let result = serde_saphyr::with_deserializer_from_str(text, |de| {

@@ -1,0 +1,383 @@
+//! Evaluation: random interactive configurations ([`sample`]), batch runs of many seeds
+//! and agent mixes in parallel ([`evaluate`]), per-agent metrics ([`metrics`]) and their
+//! summaries ([`summary`]).
+//!
+//! `evaluate` streams one JSON line per finished episode to `DIR/episodes.jsonl` and
+//! skips the episodes already there, so a killed run resumes where it stopped.
+
+pub mod metrics;
+pub mod sample;
+pub mod summary;
+
+use std::collections::BTreeSet;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+pub use metrics::{AgentResult, MetricSettings, Track};
+pub use sample::{SampleSpec, sample};
+
+use crate::scene::{Scene, SceneError, SceneFile};
+use crate::sim::{EndReason, Outcome};
+
+/// An episode's class: `success` when every agent reached its goal, `collision` when any
+/// agent collided, `timeout` otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeOutcome {
+    Success,
+    Collision,
+    Timeout,
+}
+
+impl EpisodeOutcome {
+    pub fn of(agents: &[AgentResult]) -> Self {
+        if agents.iter().any(|a| a.outcome == Outcome::Collided) {
+            EpisodeOutcome::Collision
+        } else if agents.iter().all(|a| a.outcome == Outcome::Reached) {
+            EpisodeOutcome::Success
+        } else {
+            EpisodeOutcome::Timeout
+        }
+    }
+}
+
+/// One line of `episodes.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// The variant: mix and ablations, e.g. `ipg -conservative` (see [`SampleSpec::label`]).
+    pub variant: String,
+    pub seed: u64,
+    /// Identifies the evaluation (scene, profiles, agent count, steps, version): episodes
+    /// of another evaluation are never mixed in.
+    pub fingerprint: String,
+    pub scene: String,
+    pub steps: u64,
+    pub end_reason: EndReason,
+    pub outcome: EpisodeOutcome,
+    pub agents: Vec<AgentResult>,
+}
+
+/// Options of [`evaluate`] (`ipgsim eval`).
+#[derive(Debug, Clone)]
+pub struct EvalOptions {
+    /// A scene file or built-in scene name; it must have at least two zones.
+    pub scene: String,
+    /// Agent mixes compared (one variant each); an empty mix keeps the scene's agents.
+    pub mixes: Vec<Vec<String>>,
+    /// Agents sampled per episode. Default: as many as the scene has.
+    pub agents: Option<usize>,
+    /// Seeds run: `first..end` (end excluded).
+    pub seeds: std::ops::Range<u64>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Each strategy adds one variant per mix with that strategy switched off.
+    pub ablate: Vec<String>,
+    /// Replaces the scene's `max_steps`.
+    pub steps: Option<u64>,
+    /// Also run each agent alone for the `extra_time` metric. Default true.
+    pub solo: bool,
+    pub metrics: MetricSettings,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// A failed evaluation.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// Bad scene, profile, mix or strategy.
+    #[error("{0}")]
+    BadInput(#[from] SceneError),
+    /// `episodes.jsonl` holds something else.
+    #[error("{path}:{line}: {message}")]
+    BadRecords {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
+    move |source| EvalError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// What [`evaluate`] did.
+#[derive(Debug, Clone)]
+pub struct EvalReport {
+    /// Episodes run now.
+    pub ran: usize,
+    /// Episodes found in `episodes.jsonl` and not run again.
+    pub resumed: usize,
+    /// The summary rows, one per variant (as in `summary.csv`).
+    pub summary: Vec<summary::VariantSummary>,
+    /// `summary.md`'s text.
+    pub markdown: String,
+}
+
+/// The variants of an evaluation: every mix, then every mix with each ablation.
+pub fn variants(opts: &EvalOptions) -> Vec<SampleSpec> {
+    let mixes: Vec<Vec<String>> = if opts.mixes.is_empty() {
+        vec![Vec::new()]
+    } else {
+        opts.mixes.clone()
+    };
+    let mut out = Vec::new();
+    for mix in &mixes {
+        for ablate in std::iter::once(None).chain(opts.ablate.iter().map(Some)) {
+            out.push(SampleSpec {
+                mix: mix.clone(),
+                agents: opts.agents,
+                ablate: ablate.into_iter().cloned().collect(),
+            });
+        }
+    }
+    out
+}
+
+/// Loads the scene with `--steps` applied.
+fn load(opts: &EvalOptions) -> Result<Scene, SceneError> {
+    crate::app::load_scene(Some(&opts.scene), None, opts.steps)
+}
+
+/// FNV-1a, 64 bit: a stable fingerprint of the inputs (not for security).
+fn fnv(parts: &[&str]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for b in p.bytes().chain([0u8]) {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> {
+    let yaml = scene.file.to_yaml()?;
+    let mut profiles: BTreeSet<String> = opts.mixes.iter().flatten().cloned().collect();
+    profiles.extend(scene.file.agents.iter().filter_map(|a| a.profile.clone()));
+    let mut texts = Vec::new();
+    for p in &profiles {
+        // Unknown profiles are reported by the sampling check.
+        texts.push(scene.profile(p).map(|(_, t)| t).unwrap_or_default());
+    }
+    let agents = format!("{:?}", opts.agents);
+    let solo = opts.solo.to_string();
+    let m = format!("{:?}", opts.metrics);
+    let mut parts = vec![env!("CARGO_PKG_VERSION"), &yaml, &agents, &solo, &m];
+    parts.extend(profiles.iter().map(String::as_str));
+    parts.extend(texts.iter().map(String::as_str));
+    Ok(fnv(&parts))
+}
+
+/// Runs one sampled episode (and, with `solo`, each of its agents alone).
+pub fn run_episode(
+    scene: &Scene,
+    spec: &SampleSpec,
+    seed: u64,
+    solo: bool,
+    settings: &MetricSettings,
+    fingerprint: &str,
+) -> Result<EpisodeRecord, SceneError> {
+    let file = sample(scene, spec, seed)?;
+    let concrete = Scene::from_file(
+        &file,
+        &format!("{}#seed{seed}", scene.source),
+        scene.dir.as_deref(),
+    )?;
+    let mut sim = concrete.simulation()?;
+    let mut track = Track::default();
+    track.record(&sim);
+    sim.run(|s| track.record(s));
+    let time_alone: Vec<Option<f64>> = if solo {
+        (0..file.agents.len())
+            .map(|i| time_alone(&concrete, &file, i))
+            .collect::<Result<_, _>>()?
+    } else {
+        vec![None; file.agents.len()]
+    };
+    let agents = metrics::agent_results(&concrete, &sim, &track, &time_alone, settings);
+    Ok(EpisodeRecord {
+        variant: spec.label(),
+        seed,
+        fingerprint: fingerprint.to_string(),
+        scene: scene.name.clone(),
+        steps: sim.world().step,
+        end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
+        outcome: EpisodeOutcome::of(&agents),
+        agents,
+    })
+}
+
+/// Agent `i` of `file` alone in the scene: its time to goal (s), if it gets there.
+fn time_alone(scene: &Scene, file: &SceneFile, i: usize) -> Result<Option<f64>, SceneError> {
+    let mut alone = file.clone();
+    alone.agents = vec![file.agents[i].clone()];
+    let s = Scene::from_file(
+        &alone,
+        &format!("{}#alone{i}", scene.source),
+        scene.dir.as_deref(),
+    )?;
+    let mut sim = s.simulation()?;
+    sim.run(|_| {});
+    Ok(sim.metrics()[0]
+        .reached_step
+        .filter(|_| sim.metrics()[0].collided_step.is_none())
+        .map(|k| k as f64 * s.settings.dt))
+}
+
+/// Reads the records of `path`; a last line cut short by a killed run is dropped from
+/// the file.
+fn read_records(path: &Path) -> Result<Vec<EpisodeRecord>, EvalError> {
+    let f = match File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(io(path)(e)),
+    };
+    let mut records = Vec::new();
+    let mut whole = 0u64;
+    let mut reader = BufReader::new(f);
+    let mut line = String::new();
+    let mut n = 0;
+    loop {
+        line.clear();
+        let len = reader.read_line(&mut line).map_err(io(path))?;
+        if len == 0 {
+            break;
+        }
+        n += 1;
+        if !line.ends_with('\n') {
+            tracing::warn!("{}:{n}: dropping an unfinished last line", path.display());
+            break;
+        }
+        whole += len as u64;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let r: EpisodeRecord = serde_json::from_str(&line).map_err(|e| EvalError::BadRecords {
+            path: path.to_path_buf(),
+            line: n,
+            message: format!("not an episode record: {e}"),
+        })?;
+        records.push(r);
+    }
+    let f = OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(io(path))?;
+    if f.metadata().map_err(io(path))?.len() != whole {
+        f.set_len(whole).map_err(io(path))?;
+    }
+    Ok(records)
+}
+
+/// `ipgsim eval`: runs every variant on every seed (in parallel; episodes already in
+/// `DIR/episodes.jsonl` are skipped), then writes `summary.md`, `summary.csv` and
+/// `summary.svg` for exactly these variants and seeds.
+pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
+    let scene = load(opts)?;
+    let specs = variants(opts);
+    for spec in &specs {
+        sample::check(&scene, spec)?;
+    }
+    let fp = fingerprint(&scene, opts)?;
+    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+    let path = opts.out.join("episodes.jsonl");
+    let old = read_records(&path)?;
+    if let Some((k, r)) = old.iter().enumerate().find(|(_, r)| r.fingerprint != fp) {
+        return Err(EvalError::BadRecords {
+            path: path.clone(),
+            line: k + 1,
+            message: format!(
+                "episode `{}` seed {} comes from another evaluation (a different scene, profile, \
+                 --agents, --steps or ipgsim version); use another --out or delete the file",
+                r.variant, r.seed
+            ),
+        });
+    }
+    let done: BTreeSet<(String, u64)> = old.iter().map(|r| (r.variant.clone(), r.seed)).collect();
+    let jobs: Vec<(usize, u64)> = (0..specs.len())
+        .flat_map(|v| opts.seeds.clone().map(move |s| (v, s)))
+        .filter(|(v, s)| !done.contains(&(specs[*v].label(), *s)))
+        .collect();
+    let resumed = specs.len() * opts.seeds.clone().count() - jobs.len();
+
+    let file = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(io(&path))?;
+    let bar = if opts.progress {
+        indicatif::ProgressBar::new(jobs.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} episodes, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let sink = Mutex::new((file, Vec::<EpisodeRecord>::new()));
+    let results: Vec<Result<(), EvalError>> = jobs
+        .par_iter()
+        .map(|&(v, seed)| {
+            let r = run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?;
+            let mut line = serde_json::to_string(&r).expect("records serialise");
+            line.push('\n');
+            let mut guard = sink.lock().unwrap_or_else(|p| p.into_inner());
+            // One write per line: a killed run leaves at most one cut line behind.
+            guard.0.write_all(line.as_bytes()).map_err(io(&path))?;
+            guard.0.flush().map_err(io(&path))?;
+            guard.1.push(r);
+            bar.inc(1);
+            Ok(())
+        })
+        .collect();
+    bar.finish_and_clear();
+    let (file, new) = sink.into_inner().unwrap_or_else(|p| p.into_inner());
+    file.sync_all().map_err(io(&path))?;
+    let ran = new.len();
+    results.into_iter().collect::<Result<Vec<()>, _>>()?;
+
+    let wanted: BTreeSet<(String, u64)> = specs
+        .iter()
+        .flat_map(|s| opts.seeds.clone().map(move |seed| (s.label(), seed)))
+        .collect();
+    let mut records: Vec<EpisodeRecord> = old
+        .into_iter()
+        .chain(new)
+        .filter(|r| wanted.contains(&(r.variant.clone(), r.seed)))
+        .collect();
+    let order: Vec<String> = specs.iter().map(SampleSpec::label).collect();
+    records.sort_by_key(|r| (order.iter().position(|l| *l == r.variant), r.seed));
+    let rows = summary::summarise(&order, &records);
+    let markdown = summary::markdown(&scene, opts, &rows, &records);
+    let files = [
+        ("summary.md", markdown.clone()),
+        ("summary.csv", summary::csv(&rows)),
+        ("summary.svg", summary::svg(&scene.name, &rows)),
+    ];
+    for (name, text) in files {
+        let p = opts.out.join(name);
+        crate::output::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+    }
+    Ok(EvalReport {
+        ran,
+        resumed,
+        summary: rows,
+        markdown,
+    })
+}

@@ -1,0 +1,330 @@
+//! Random interactive configurations (paper, "High Interactive configurations
+//! generation"): starts and goals drawn in a scene's zones, each agent's goal in another
+//! zone than its start, so that paths cross and agents must interact.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::geometry::{Aabb, Vec2};
+use crate::planner::PlannerConfig;
+use crate::scene::{AgentEntry, GoalEntry, LimitsPatch, Scene, SceneError, SceneFile, StartEntry};
+
+/// Clearance kept from walls and obstacles by sampled starts and goals (m).
+pub const WALL_MARGIN: f64 = 0.05;
+/// Gap kept between the bodies of any two sampled starts or goals (m).
+pub const AGENT_GAP: f64 = 0.3;
+/// Positions tried per start or goal before the configuration is drawn anew.
+pub const MAX_TRIES: usize = 200;
+/// Whole configurations drawn before sampling gives up.
+pub const MAX_CONFIGURATIONS: usize = 100;
+
+/// What to sample from a scene.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SampleSpec {
+    /// Agent profiles (names in `agents/`, or paths) given to the sampled agents in order,
+    /// cycling. Empty: the scene's own agents are the templates, cycling.
+    pub mix: Vec<String>,
+    /// How many agents to sample. Default: as many as the scene has.
+    pub agents: Option<usize>,
+    /// Strategies switched off in every planner that has them (see
+    /// [`crate::ipg::STRATEGIES`]).
+    pub ablate: Vec<String>,
+}
+
+impl SampleSpec {
+    /// A short label: the mix (or `scene`) and the ablations, e.g. `ipg,blind -conservative`.
+    pub fn label(&self) -> String {
+        let mut s = if self.mix.is_empty() {
+            "scene".to_string()
+        } else {
+            self.mix.join(",")
+        };
+        for a in &self.ablate {
+            s += &format!(" -{a}");
+        }
+        s
+    }
+}
+
+fn bad(scene: &Scene, path: &str, message: String) -> SceneError {
+    SceneError {
+        file: scene.source.clone(),
+        line: None,
+        column: None,
+        path: path.to_string(),
+        message,
+    }
+}
+
+/// The random number stream of sample `seed` (independent of the episode's own streams,
+/// which derive from the seed through [`crate::scene::agent_seed`]).
+fn stream(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_5A3F_1E00_0000)
+}
+
+/// Checks a spec against a scene without sampling: zones, agent count, profiles, strategies.
+pub fn check(scene: &Scene, spec: &SampleSpec) -> Result<(), SceneError> {
+    sample(scene, spec, 0).map(|_| ())
+}
+
+/// A concrete scene: `scene` with its agents replaced by `spec.agents` sampled agents, all
+/// randomness fixed by `seed` (which also becomes the scene's seed).
+pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, SceneError> {
+    let zones: Vec<(&String, &Aabb)> = scene.zones.iter().collect();
+    if zones.len() < 2 {
+        return Err(bad(
+            scene,
+            "zones",
+            format!(
+                "sampling needs at least two zones (each start and goal lie in different zones); the scene has {}",
+                zones.len()
+            ),
+        ));
+    }
+    let n = spec.agents.unwrap_or(scene.file.agents.len());
+    if n == 0 {
+        return Err(bad(scene, "--agents", "must be at least 1".into()));
+    }
+    for s in &spec.ablate {
+        if !crate::ipg::STRATEGIES.contains(&s.as_str()) {
+            return Err(bad(
+                scene,
+                "--ablate",
+                format!(
+                    "unknown strategy `{s}`; allowed: {}",
+                    crate::ipg::STRATEGIES.join(", ")
+                ),
+            ));
+        }
+    }
+    let templates: Vec<AgentEntry> = if spec.mix.is_empty() {
+        scene.file.agents.clone()
+    } else {
+        spec.mix
+            .iter()
+            .map(|p| AgentEntry {
+                name: None,
+                // A path on the command line is relative to the working directory.
+                profile: Some(absolute_profile(p, None)),
+                planner: None,
+                radius: None,
+                dynamics: None,
+                limits: None,
+                perception: None,
+                start: StartEntry {
+                    position: [0.0, 0.0],
+                    heading: None,
+                    speed: None,
+                    velocity: None,
+                },
+                goal: GoalEntry {
+                    position: [0.0, 0.0],
+                    heading: None,
+                    tolerance: None,
+                    heading_tolerance: None,
+                },
+            })
+            .collect()
+    };
+
+    let mut rng = stream(seed);
+    let mut failure = None;
+    let mut agents = None;
+    for _ in 0..MAX_CONFIGURATIONS {
+        match configuration(scene, spec, &templates, &zones, n, &mut rng)? {
+            Ok(a) => {
+                agents = Some(a);
+                break;
+            }
+            Err(f) => failure = Some(f),
+        }
+    }
+    let Some(agents) = agents else {
+        let (k, what, zone, r) = failure.expect("at least one attempt");
+        return Err(bad(
+            scene,
+            &format!("zones.{zone}"),
+            format!(
+                "no room for the {what} of sampled agent {k} (radius {r:.3} m) in {MAX_CONFIGURATIONS} \
+                 configurations: the zones are too small or too crowded for {n} agents"
+            ),
+        ));
+    };
+
+    let mut file = scene.file.clone();
+    file.name = format!("{}_seed{seed}", scene.file.name);
+    file.description = Some(format!(
+        "{} agents sampled from {} ({}) with seed {seed}",
+        n,
+        scene.source,
+        spec.label()
+    ));
+    file.seed = seed;
+    file.agents = agents;
+    Ok(file)
+}
+
+/// Where a configuration did not fit: (agent, `start` or `goal`, zone, radius).
+type NoRoom = (usize, &'static str, String, f64);
+
+/// One draw of all agents; `Ok(Err(..))` when a start or goal found no room.
+fn configuration(
+    scene: &Scene,
+    spec: &SampleSpec,
+    templates: &[AgentEntry],
+    zones: &[(&String, &Aabb)],
+    n: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<Result<Vec<AgentEntry>, NoRoom>, SceneError> {
+    // Start zones go round a shuffled list of the zones, so agents come from as many
+    // sides as possible (two agents in a hallway always meet head-on).
+    let mut order: Vec<usize> = Vec::new();
+    let mut placed: Vec<(Vec2, f64)> = Vec::new();
+    let mut agents = Vec::with_capacity(n);
+    for k in 0..n {
+        let template = &templates[k % templates.len()];
+        let mut e = template.clone();
+        // The scene's own names while they are unique, else numbered.
+        e.name = Some(match (&template.name, k < templates.len()) {
+            (Some(name), true) => name.clone(),
+            (Some(name), false) => format!("{name}_{k}"),
+            (None, _) => format!(
+                "{}{k}",
+                template
+                    .profile
+                    .as_deref()
+                    .map_or("agent".into(), profile_stem)
+            ),
+        });
+
+        if let Some(p) = &template.profile
+            && spec.mix.is_empty()
+        {
+            e.profile = Some(absolute_profile(p, scene.dir.as_deref()));
+        }
+
+        // Body parameters: the template's own values win over the profile's ranges.
+        let mut planner: Option<Arc<dyn PlannerConfig>> = e.planner.clone();
+        let mut r = e.radius.unwrap_or(0.35);
+        if let Some(name) = &e.profile {
+            let (profile, _) = scene
+                .profile(name)
+                .map_err(|err| bad(scene, &format!("agents[{k}].profile"), err.to_string()))?;
+            let mut radius = e.radius;
+            let mut limits = e.limits.unwrap_or_default();
+            for (field, range) in profile.randomize.fields() {
+                let Some([lo, hi]) = range else { continue };
+                let v = lo + (hi - lo) * rng.random::<f64>();
+                let slot = match field {
+                    "radius" => &mut radius,
+                    "v_max" => &mut limits.v_max,
+                    "a_max" => &mut limits.a_max,
+                    _ => &mut limits.w_max,
+                };
+                if slot.is_none() {
+                    *slot = Some(v);
+                }
+            }
+            if limits != LimitsPatch::default() {
+                e.limits = Some(limits);
+            }
+            e.radius = radius;
+            r = radius.unwrap_or(profile.radius);
+            planner = planner.or(Some(profile.planner.clone()));
+        }
+        for s in &spec.ablate {
+            if let Some(p) = planner.as_ref().and_then(|p| p.without_strategy(s)) {
+                planner = Some(p.clone());
+                e.planner = Some(p);
+            }
+        }
+
+        if order.is_empty() {
+            order = (0..zones.len()).collect();
+            for i in (1..order.len()).rev() {
+                order.swap(i, rng.random_range(0..=i));
+            }
+        }
+        let zs = order.remove(0);
+        let mut zg = rng.random_range(0..zones.len() - 1);
+        if zg >= zs {
+            zg += 1;
+        }
+        let Some(start) = place(scene, rng, zones[zs], r, &placed) else {
+            return Ok(Err((k, "start", zones[zs].0.clone(), r)));
+        };
+        placed.push((start, r));
+        let Some(goal) = place(scene, rng, zones[zg], r, &placed) else {
+            return Ok(Err((k, "goal", zones[zg].0.clone(), r)));
+        };
+        placed.push((goal, r));
+        e.start = StartEntry {
+            position: [start.x, start.y],
+            heading: None,
+            speed: None,
+            velocity: None,
+        };
+        e.goal = GoalEntry {
+            position: [goal.x, goal.y],
+            heading: None,
+            ..template.goal
+        };
+        agents.push(e);
+    }
+    Ok(Ok(agents))
+}
+
+/// A uniform point in `zone` where a body of radius `r` clears walls, obstacles and the
+/// bodies already placed.
+fn place(
+    scene: &Scene,
+    rng: &mut ChaCha8Rng,
+    zone: (&String, &Aabb),
+    r: f64,
+    placed: &[(Vec2, f64)],
+) -> Option<Vec2> {
+    let z = zone.1;
+    for _ in 0..MAX_TRIES {
+        let p = Vec2::new(
+            z.min[0] + (z.max[0] - z.min[0]) * rng.random::<f64>(),
+            z.min[1] + (z.max[1] - z.min[1]) * rng.random::<f64>(),
+        );
+        let clear = scene.map.boundary_clearance(p) >= r + WALL_MARGIN
+            && scene.map.obstacle_distance(p).0 >= r + WALL_MARGIN
+            && placed
+                .iter()
+                .all(|(q, rq)| (p - q).norm() >= r + rq + AGENT_GAP);
+        if clear {
+            return Some(p);
+        }
+    }
+    None
+}
+
+/// `ipg` for `agents/ipg.yaml` or `ipg`.
+fn profile_stem(p: &str) -> String {
+    Path::new(p)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.to_string())
+}
+
+/// Profile paths are made absolute (names stay names), so the sampled scene finds them
+/// wherever it is written.
+fn absolute_profile(p: &str, dir: Option<&Path>) -> String {
+    let looks_like_path = p.ends_with(".yaml") || p.contains('/');
+    if !looks_like_path {
+        return p.to_string();
+    }
+    let path = Path::new(p);
+    let joined = match dir {
+        Some(d) if path.is_relative() && d.join(path).is_file() => d.join(path),
+        _ => path.to_path_buf(),
+    };
+    std::fs::canonicalize(&joined)
+        .map(|c| c.display().to_string())
+        .unwrap_or_else(|_| p.to_string())
+}

@@ -1,0 +1,357 @@
+//! Summaries of an evaluation: one row per variant (agent mix and ablation), written as
+//! Markdown, CSV and an SVG bar chart.
+
+use std::collections::BTreeMap;
+
+use super::{EpisodeOutcome, EpisodeRecord, EvalOptions};
+use crate::eval::AgentResult;
+use crate::scene::Scene;
+use crate::sim::Outcome;
+
+/// Mean and sample standard deviation of the values present.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stat {
+    pub n: usize,
+    pub mean: f64,
+    pub std: f64,
+}
+
+impl Stat {
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Self {
+        let v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+        let n = v.len();
+        if n == 0 {
+            return Stat {
+                n,
+                mean: f64::NAN,
+                std: f64::NAN,
+            };
+        }
+        let mean = v.iter().sum::<f64>() / n as f64;
+        let std = if n > 1 {
+            (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+        } else {
+            0.0
+        };
+        Stat { n, mean, std }
+    }
+}
+
+/// The agent metrics summarised, in column order: (name, unit, value of one agent).
+pub type MetricFn = fn(&AgentResult) -> Option<f64>;
+pub const METRICS: &[(&str, &str, MetricFn)] = &[
+    ("time_to_goal", "s", |a| a.time_to_goal),
+    ("extra_time", "s", |a| a.extra_time),
+    ("path_length", "m", |a| Some(a.path_length)),
+    ("path_efficiency", "", |a| a.path_efficiency),
+    ("min_agent_clearance", "m", |a| a.min_agent_clearance),
+    ("min_obstacle_clearance", "m", |a| a.min_obstacle_clearance),
+    ("stalled_time", "s", |a| Some(a.stalled_time)),
+    ("deadlock_time", "s", |a| Some(a.deadlock_time)),
+    ("jerk_rms", "m/s^3", |a| a.jerk_rms),
+];
+
+/// One variant's row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VariantSummary {
+    pub variant: String,
+    pub episodes: usize,
+    pub success: usize,
+    pub collision: usize,
+    pub timeout: usize,
+    /// Agents that reached their goals / all agents.
+    pub agents: usize,
+    pub agents_reached: usize,
+    /// Per entry of [`METRICS`], over all agents of all episodes.
+    pub metrics: Vec<Stat>,
+}
+
+impl VariantSummary {
+    pub fn rate(&self, count: usize) -> f64 {
+        if self.episodes == 0 {
+            f64::NAN
+        } else {
+            count as f64 / self.episodes as f64
+        }
+    }
+}
+
+/// One row per variant in `order`, from the records (sorted by variant and seed).
+pub fn summarise(order: &[String], records: &[EpisodeRecord]) -> Vec<VariantSummary> {
+    order
+        .iter()
+        .map(|v| {
+            let rs: Vec<&EpisodeRecord> = records.iter().filter(|r| &r.variant == v).collect();
+            let count = |o: EpisodeOutcome| rs.iter().filter(|r| r.outcome == o).count();
+            let agents: Vec<&AgentResult> = rs.iter().flat_map(|r| &r.agents).collect();
+            VariantSummary {
+                variant: v.clone(),
+                episodes: rs.len(),
+                success: count(EpisodeOutcome::Success),
+                collision: count(EpisodeOutcome::Collision),
+                timeout: count(EpisodeOutcome::Timeout),
+                agents: agents.len(),
+                agents_reached: agents
+                    .iter()
+                    .filter(|a| a.outcome == Outcome::Reached)
+                    .count(),
+                metrics: METRICS
+                    .iter()
+                    .map(|(_, _, f)| Stat::of(agents.iter().filter_map(|a| f(a))))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+fn num(x: f64, p: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.p$}")
+    } else {
+        String::new()
+    }
+}
+
+/// `summary.csv`: a header and one row per variant.
+pub fn csv(rows: &[VariantSummary]) -> String {
+    let mut head = vec![
+        "variant",
+        "episodes",
+        "success",
+        "collision",
+        "timeout",
+        "success_rate",
+        "collision_rate",
+        "timeout_rate",
+        "agents",
+        "agents_reached",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect::<Vec<_>>();
+    for (m, _, _) in METRICS {
+        head.push(format!("{m}_mean"));
+        head.push(format!("{m}_std"));
+    }
+    let mut out = head.join(",") + "\n";
+    for r in rows {
+        let mut cells = vec![
+            format!("\"{}\"", r.variant.replace('"', "\"\"")),
+            r.episodes.to_string(),
+            r.success.to_string(),
+            r.collision.to_string(),
+            r.timeout.to_string(),
+            num(r.rate(r.success), 4),
+            num(r.rate(r.collision), 4),
+            num(r.rate(r.timeout), 4),
+            r.agents.to_string(),
+            r.agents_reached.to_string(),
+        ];
+        for s in &r.metrics {
+            cells.push(num(s.mean, 4));
+            cells.push(num(s.std, 4));
+        }
+        out += &(cells.join(",") + "\n");
+    }
+    out
+}
+
+impl EvalOptions {
+    /// The command line that reproduces this evaluation.
+    pub fn command_line(&self) -> String {
+        let mut s = format!("ipgsim eval {}", self.scene);
+        for m in &self.mixes {
+            s += &format!(" --mix {}", m.join(","));
+        }
+        if let Some(n) = self.agents {
+            s += &format!(" --agents {n}");
+        }
+        s += &format!(" --seeds {}..{}", self.seeds.start, self.seeds.end);
+        for a in &self.ablate {
+            s += &format!(" --ablate {a}");
+        }
+        if let Some(n) = self.steps {
+            s += &format!(" --steps {n}");
+        }
+        if !self.solo {
+            s += " --no-solo";
+        }
+        s + &format!(" --out {}", self.out.display())
+    }
+}
+
+/// `summary.md`: outcome counts, metric means ± standard deviations, and outcomes per
+/// agent profile.
+pub fn markdown(
+    scene: &Scene,
+    opts: &EvalOptions,
+    rows: &[VariantSummary],
+    records: &[EpisodeRecord],
+) -> String {
+    let mut s = format!(
+        "# Evaluation of `{}`\n\n`{}`\n\nSeeds {}..{} (end excluded), {} agents per episode, at most {} steps of {} s.\n\n",
+        scene.name,
+        opts.command_line(),
+        opts.seeds.start,
+        opts.seeds.end,
+        opts.agents
+            .map(|n| n.to_string())
+            .unwrap_or_else(|| scene.agents.len().to_string()),
+        scene.settings.max_steps,
+        scene.settings.dt
+    );
+    s += "## Episodes\n\nAn episode is a success when every agent reaches its goal, a collision when any agent collides, a timeout otherwise.\n\n";
+    s += "| variant | episodes | success | collision | timeout | agents reached |\n|---|---:|---:|---:|---:|---:|\n";
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {}/{} ({}) | {}/{} ({}) | {}/{} ({}) | {}/{} |\n",
+            r.variant,
+            r.episodes,
+            r.success,
+            r.episodes,
+            pct(r.rate(r.success)),
+            r.collision,
+            r.episodes,
+            pct(r.rate(r.collision)),
+            r.timeout,
+            r.episodes,
+            pct(r.rate(r.timeout)),
+            r.agents_reached,
+            r.agents
+        );
+    }
+    s += "\n## Agent metrics (mean ± standard deviation over agents; see docs/metrics.md)\n\n| variant |";
+    for (m, unit, _) in METRICS {
+        if unit.is_empty() {
+            s += &format!(" {m} |");
+        } else {
+            s += &format!(" {m} ({unit}) |");
+        }
+    }
+    s += "\n|---|";
+    s += &"---:|".repeat(METRICS.len());
+    s += "\n";
+    for r in rows {
+        s += &format!("| {} |", r.variant);
+        for st in &r.metrics {
+            if st.n == 0 {
+                s += " - |";
+            } else {
+                s += &format!(" {:.2} ± {:.2} |", st.mean, st.std);
+            }
+        }
+        s += "\n";
+    }
+    s += "\n## Agents by profile\n\n| variant | profile | agents | reached | collided | timeout |\n|---|---|---:|---:|---:|---:|\n";
+    for r in rows {
+        let mut by: BTreeMap<String, [usize; 3]> = BTreeMap::new();
+        for rec in records.iter().filter(|x| x.variant == r.variant) {
+            for a in &rec.agents {
+                let key = a.profile.clone().unwrap_or_else(|| a.planner.clone());
+                let c = by.entry(key).or_default();
+                c[match a.outcome {
+                    Outcome::Reached => 0,
+                    Outcome::Collided => 1,
+                    Outcome::Timeout => 2,
+                }] += 1;
+            }
+        }
+        for (p, c) in by {
+            s += &format!(
+                "| {} | {} | {} | {} | {} | {} |\n",
+                r.variant,
+                p,
+                c.iter().sum::<usize>(),
+                c[0],
+                c[1],
+                c[2]
+            );
+        }
+    }
+    let failed: Vec<String> = records
+        .iter()
+        .filter(|r| r.outcome != EpisodeOutcome::Success)
+        .map(|r| format!("`{}` seed {} ({:?})", r.variant, r.seed, r.outcome).to_lowercase())
+        .collect();
+    if !failed.is_empty() {
+        s += &format!(
+            "\n## Episodes that did not succeed\n\n{}\n\nReplay one with `ipgsim sample {} --seed N [--mix ...] [--ablate ...] --out s.yaml && ipgsim run s.yaml`.\n",
+            failed.join(", "),
+            opts.scene
+        );
+    }
+    s
+}
+
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.0}%", 100.0 * x)
+    } else {
+        "-".into()
+    }
+}
+
+/// `summary.svg`: one horizontal bar per variant, split into success, collision and
+/// timeout shares.
+pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
+    let (label_w, bar_w, row_h, top) = (240.0, 420.0, 30.0, 48.0);
+    let width = label_w + bar_w + 90.0;
+    let height = top + row_h * rows.len() as f64 + 40.0;
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"13\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <text x=\"10\" y=\"22\" font-size=\"15\" font-weight=\"bold\">{}: episode outcomes</text>\n",
+        esc(title)
+    );
+    let parts = [
+        ("success", "#2e9d4f"),
+        ("collision", "#d62728"),
+        ("timeout", "#9e9e9e"),
+    ];
+    for (k, (name, colour)) in parts.iter().enumerate() {
+        let x = 10.0 + 110.0 * k as f64;
+        s += &format!(
+            "<rect x=\"{x}\" y=\"30\" width=\"12\" height=\"12\" fill=\"{colour}\"/><text x=\"{}\" y=\"41\">{name}</text>\n",
+            x + 16.0
+        );
+    }
+    for (i, r) in rows.iter().enumerate() {
+        let y = top + row_h * i as f64;
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>\n",
+            label_w - 8.0,
+            y + 19.0,
+            esc(&r.variant)
+        );
+        let mut x = label_w;
+        for ((_, colour), count) in parts.iter().zip([r.success, r.collision, r.timeout]) {
+            let w = if r.episodes > 0 {
+                bar_w * count as f64 / r.episodes as f64
+            } else {
+                0.0
+            };
+            if w > 0.0 {
+                s += &format!(
+                    "<rect x=\"{x:.1}\" y=\"{:.1}\" width=\"{w:.1}\" height=\"{:.1}\" fill=\"{colour}\"/>\n",
+                    y + 4.0,
+                    row_h - 8.0
+                );
+            }
+            x += w;
+        }
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\">{} / {}</text>\n",
+            label_w + bar_w + 8.0,
+            y + 19.0,
+            r.success,
+            r.episodes
+        );
+    }
+    s += "</svg>\n";
+    s
+}
