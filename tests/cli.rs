@@ -169,3 +169,74 @@ fn an_unwritable_output_folder_is_an_error_not_a_panic() {
     assert_eq!(o.status.code(), Some(1));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
 }
+
+#[test]
+fn sample_prints_a_scene_that_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = ipgsim(&["sample", "t_intersection", "--seed", "4", "--mix", "ipg,blind"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let yaml = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(yaml.starts_with("# Sampled by ipgsim"), "{yaml}");
+    assert!(yaml.contains("seed: 4") && yaml.contains("profile: blind"), "{yaml}");
+    // The same seed gives the same bytes; the file runs as any scene.
+    let again = ipgsim(&["sample", "t_intersection", "--seed", "4", "--mix", "ipg,blind"]);
+    assert_eq!(o.stdout, again.stdout);
+    let file = dir.path().join("s.yaml");
+    let o = ipgsim(&[
+        "sample",
+        "t_intersection",
+        "--seed",
+        "4",
+        "--mix",
+        "ipg,blind",
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), yaml);
+    let o = ipgsim(&["validate", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn eval_writes_summaries_and_rejects_bad_requests() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ev");
+    let o = ipgsim(&[
+        "eval",
+        "hallway_wide",
+        "--mix",
+        "blind",
+        "--agents",
+        "2",
+        "--seeds",
+        "0..=1",
+        "--steps",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("| blind | 2 |"), "{stdout}");
+    assert!(stdout.contains("2 episodes run, 0 resumed"), "{stdout}");
+    for f in ["episodes.jsonl", "summary.md", "summary.csv", "summary.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for (args, needle) in [
+        (vec!["--seeds", "5..5"], "holds no seed"),
+        (vec!["--seeds", "x"], "not a seed"),
+        (vec!["--ablate", "courage"], "unknown strategy"),
+        (vec!["--mix", "nobody"], "no agent profile `nobody`"),
+    ] {
+        let mut a = vec!["eval", "hallway_wide", "--out", out.to_str().unwrap()];
+        a.extend(args);
+        let o = ipgsim(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{a:?}: {err}");
+    }
+    // The earlier results are still there.
+    let lines = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 2);
+}

@@ -133,8 +133,9 @@ pub struct IpgConfig {
     /// paper's predecessor did. Off by default (several times slower).
     #[serde(default)]
     pub hard_constraints: HardConstraints,
-    /// Brake when the chosen plan itself reaches into an obstacle within 3 steps (not in
-    /// the paper). Default true.
+    /// Replace the plan's first control when it would leave the ego unable to brake to a
+    /// stop clear of walls and obstacles: by braking while turning as planned, straight,
+    /// or fully to either side, whichever first can (not in the paper). Default true.
     #[serde(default = "yes")]
     pub safety_filter: bool,
     /// With nobody to play with, follow the route to the goal with the `blind` tracking
@@ -1063,20 +1064,21 @@ impl Planner for IpgPlanner {
         };
         let ws = &self.workspaces[best];
         let report = results[best];
-        let (mut a, w) = (ws.us[0], ws.us[1]);
-        // Safety filter: if the plan itself runs the ego into a wall within the next few
-        // steps (soft penalties can lose against momentum), brake instead of accelerating.
-        let guard = (1..=3.min(t_len)).any(|t| {
-            let p = Vec2::new(ws.xs[t * nx], ws.xs[t * nx + 1]);
-            obs.map
-                .obstacle_distance(p)
-                .0
-                .min(obs.map.boundary_clearance(p))
-                < obs.ego.radius
-        });
-        if guard && self.cfg.safety_filter {
-            let v = obs.ego.state.v;
-            a = (-v / obs.dt).clamp(-obs.ego.limits.a_max, obs.ego.limits.a_max);
+        let (mut a, mut w) = (ws.us[0], ws.us[1]);
+        // Safety filter: soft wall penalties can lose against momentum, so the first
+        // control must leave the ego able to brake to a stop clear of walls.
+        let mut filtered = false;
+        if self.cfg.safety_filter && a.is_finite() && w.is_finite() {
+            let (fa, fw) = wall_safe_control(
+                obs.map,
+                &obs.ego.state,
+                (a, w),
+                obs.ego.radius,
+                &obs.ego.limits,
+                obs.dt,
+            );
+            filtered = (fa, fw) != (a, w);
+            (a, w) = (fa, fw);
         }
         if !(a.is_finite() && w.is_finite()) {
             self.previous.clear();
@@ -1121,8 +1123,8 @@ impl Planner for IpgPlanner {
             ("neighbours".into(), neighbours.len() as f64),
             ("feasible".into(), if feasible { 1.0 } else { 0.0 }),
             ("deadlock".into(), if deadlock { 1.0 } else { 0.0 }),
+            ("safety_filter".into(), if filtered { 1.0 } else { 0.0 }),
             ("yielding_assumed".into(), self.yielding.len() as f64),
-            ("safety_brake".into(), if guard { 1.0 } else { 0.0 }),
         ];
         // e.g. "converged,from=warm" or "max_iterations,infeasible,from=left".
         plan.status = Some(format!(
@@ -1140,4 +1142,74 @@ impl Planner for IpgPlanner {
         self.raised_until = None;
         self.yielding.clear();
     }
+}
+
+/// Clearance kept by [`wall_safe_control`] beyond touching (m).
+const WALL_SAFE_MARGIN: f64 = 0.005;
+
+/// The smallest clearance (body surface to walls and obstacles) along one step under
+/// `(a, w)` and then full braking without turning: what the ego can still guarantee.
+fn stopping_clearance(
+    map: &crate::map::Map,
+    s: &State,
+    c: (f64, f64),
+    r: f64,
+    l: &Limits,
+    dt: f64,
+) -> f64 {
+    let clear = |s: &State| {
+        let p = s.position();
+        map.obstacle_distance(p).0.min(map.boundary_clearance(p)) - r
+    };
+    let model = Model::Unicycle;
+    let step = |s: &State, a: f64, w: f64| {
+        model
+            .step(s, &Control::Unicycle { a, w }, l, dt)
+            .unwrap_or(*s)
+    };
+    let mut x = step(s, c.0, c.1);
+    let mut worst = clear(&x);
+    // At most as many steps as stopping from the top speed takes.
+    let steps = ((l.v_max.max(-l.v_min) / (l.a_max * dt)).ceil() as usize).clamp(1, 200) + 1;
+    for _ in 0..steps {
+        if x.v == 0.0 {
+            break;
+        }
+        let a = (-x.v / dt).clamp(-l.a_max, l.a_max);
+        x = step(&x, a, 0.0);
+        worst = worst.min(clear(&x));
+    }
+    worst
+}
+
+/// `plan` if after it the ego can still stop clear of walls; else the first of braking
+/// with the planned turn, straight, fully left, fully right that can; else whichever of
+/// them keeps the most clearance.
+fn wall_safe_control(
+    map: &crate::map::Map,
+    s: &State,
+    plan: (f64, f64),
+    r: f64,
+    l: &Limits,
+    dt: f64,
+) -> (f64, f64) {
+    let brake = (-s.v / dt).clamp(-l.a_max, l.a_max);
+    let candidates = [
+        plan,
+        (brake, plan.1),
+        (brake, 0.0),
+        (brake, l.w_max),
+        (brake, -l.w_max),
+    ];
+    let mut best = (f64::NEG_INFINITY, plan);
+    for c in candidates {
+        let clearance = stopping_clearance(map, s, c, r, l, dt);
+        if clearance >= WALL_SAFE_MARGIN {
+            return c;
+        }
+        if clearance > best.0 {
+            best = (clearance, c);
+        }
+    }
+    best.1
 }
