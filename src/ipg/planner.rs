@@ -24,7 +24,7 @@ use crate::dynamics::{Control, Dynamics as Model, Limits, State};
 use crate::geometry::{Shape, Vec2};
 use crate::ilqr::{self, Settings, Status, Workspace};
 use crate::planner::{
-    BlindConfig, BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig,
+    BlindConfig, BuildContext, ConfigError, Observation, ObservedAgent, Plan, Planner, PlannerConfig,
     PlannerError, Prediction,
 };
 use crate::route::CostToGo;
@@ -147,6 +147,16 @@ pub struct IpgConfig {
     /// in T-junctions and U-turns leads into walls. Not in the paper. Default true.
     #[serde(default = "yes")]
     pub route_guidance: bool,
+    /// Agents that drop out of sight (behind a corner, behind the ego) are remembered
+    /// standing where they were last seen for this long (s): without it an agent that
+    /// steps aside behind a corner forgets whom it makes way for and steps back. 0
+    /// forgets at once. Not in the paper. Default 2.0.
+    #[serde(default = "d_memory")]
+    pub memory: f64,
+}
+
+fn d_memory() -> f64 {
+    2.0
 }
 
 fn yes() -> bool {
@@ -440,6 +450,7 @@ impl IpgConfig {
         }
         nonneg("deadlock.raise", d.raise)?;
         nonneg("deadlock.revert_speed", d.revert_speed)?;
+        nonneg("memory", self.memory)?;
         range("randomize.safety_distance", self.randomize.safety_distance)?;
         range("randomize.safety_weight", self.randomize.safety_weight)?;
         range(
@@ -510,6 +521,7 @@ impl PlannerConfig for IpgConfig {
             fields: BTreeMap::new(),
             solo: BlindConfig::default().build(ctx)?,
             was_alone: false,
+            seen: BTreeMap::new(),
         }))
     }
 }
@@ -539,9 +551,37 @@ pub struct IpgPlanner {
     /// The route follower used while nobody is around.
     solo: Box<dyn Planner>,
     was_alone: bool,
+    /// Others last seen: id -> (step, what was seen).
+    seen: BTreeMap<AgentId, (u64, ObservedAgent)>,
 }
 
 impl IpgPlanner {
+    /// The agents in view plus those seen within `memory` seconds, standing where they
+    /// were last seen; nearest first, ties by id (as observations are).
+    fn remember(&mut self, obs: &Observation<'_>) -> Vec<ObservedAgent> {
+        let keep = (self.cfg.memory / obs.dt).round() as u64;
+        for o in obs.others {
+            self.seen.insert(o.id, (obs.step, *o));
+        }
+        self.seen
+            .retain(|_, (step, _)| obs.step.saturating_sub(*step) <= keep && keep > 0);
+        let mut all: Vec<ObservedAgent> = obs.others.to_vec();
+        for (step, o) in self.seen.values() {
+            if *step != obs.step {
+                let mut o = *o;
+                o.state.v = 0.0;
+                all.push(o);
+            }
+        }
+        let p = obs.ego.state.position();
+        all.sort_by(|a, b| {
+            let da = (a.state.position() - p).norm();
+            let db = (b.state.position() - p).norm();
+            da.total_cmp(&db).then(a.id.cmp(&b.id))
+        });
+        all
+    }
+
     /// The effective parameters after randomisation.
     pub fn config(&self) -> &IpgConfig {
         &self.cfg
@@ -972,6 +1012,12 @@ fn collision_free(game: &Game, xs: &[f64], radii: &[f64]) -> bool {
 
 impl Planner for IpgPlanner {
     fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
+        let remembered = self.remember(obs);
+        let with_memory = Observation {
+            others: &remembered,
+            ..*obs
+        };
+        let obs = &with_memory;
         let neighbours: Vec<usize> = obs
             .others
             .iter()
@@ -1137,6 +1183,7 @@ impl Planner for IpgPlanner {
     }
 
     fn reset(&mut self) {
+        self.seen.clear();
         self.previous.clear();
         self.history.clear();
         self.raised_until = None;
