@@ -11,8 +11,13 @@
 # - stiff obstacle penalties (200), so that nobody clips a wall corner at speed;
 # - the safety distance drawn per agent from the paper's 1.2-2.0 m range, which breaks
 #   the symmetry of identical agents;
-# - adaptive safety off: in single-file passages it pulls the d_safe of slow agents
-#   together and slows yielding (ipg_hallway seeds 0-7: 7/8 reach without it, 6/8 with).
+# - deadlock resolution that acts sooner (no progress over 2 s instead of 3), raises the
+#   safety distance by 1 m instead of 0.4 and holds it for 6 s: enough for the agent that
+#   gives way to leave a passage mouth free.
+# Tuned on random configurations of seeds 100-139 (`ipgsim eval hallway_standard --mix ipg
+# --agents 2 --seeds 100..140`, the same for t_intersection), never on seeds 0-19, which
+# give the figures of docs/results.md: 38/40 and 34/40 episodes succeed with this
+# profile, 34/40 and 33/40 with adaptive safety switched off.
 description: cooperative interactive agent (imagined potential game)
 radius: 0.35
 dynamics: unicycle
@@ -35,4 +40,4 @@ planner:
   obstacle_weight: 200.0
   randomize:
     safety_distance: [1.2, 2.0]
-  adaptive_safety: {enabled: false}
+  deadlock: {window: 20, raise: 1.0, hold: 60}
