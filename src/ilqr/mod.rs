@@ -65,6 +65,13 @@ pub trait Cost {
     fn terminal(&self, x: &[f64]) -> f64;
     /// Adds the terminal gradient and PSD Hessian into `vx`, `vxx` (zeroed).
     fn terminal_derivatives(&self, x: &[f64], vx: &mut DVector<f64>, vxx: &mut DMatrix<f64>);
+    /// True when every stage and terminal cost is `>= 0`. The line search then stops a
+    /// trial rollout as soon as its partial sum reaches the current cost (such a trial
+    /// is rejected anyway: the partial sums only grow), without changing any result.
+    /// Default false.
+    fn nonnegative(&self) -> bool {
+        false
+    }
 }
 
 /// Solver settings.
@@ -300,6 +307,7 @@ pub fn solve<D: Dynamics, C: Cost>(
         return report;
     }
     let mut mu = settings.initial_regularization;
+    let early_exit = cost.nonnegative();
     for iter in 0..settings.max_iterations {
         // Backward pass (repeated with more regularisation if Q_uu is not positive definite).
         let grad = loop {
@@ -327,7 +335,8 @@ pub fn solve<D: Dynamics, C: Cost>(
         let mut accepted = None;
         let mut alpha = 1.0;
         for _ in 0..=settings.line_search_halvings {
-            let jn = forward(dynamics, cost, x0, ws, alpha);
+            let bound = if early_exit { j } else { f64::INFINITY };
+            let jn = forward(dynamics, cost, x0, ws, alpha, bound);
             if jn.is_finite() && jn < j {
                 accepted = Some(jn);
                 break;
@@ -597,13 +606,16 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Rolls out `u = u_bar + alpha k + K (x - x_bar)` into the `new_*` buffers; returns its cost.
+/// Rolls out `u = u_bar + alpha k + K (x - x_bar)` into the `new_*` buffers; returns its cost,
+/// or, for a nonnegative cost, a partial sum `>= bound` as soon as one reaches `bound` (the
+/// rollout is then unfinished and must not be used).
 fn forward<D: Dynamics, C: Cost>(
     dynamics: &D,
     cost: &C,
     x0: &[f64],
     ws: &mut Workspace,
     alpha: f64,
+    bound: f64,
 ) -> f64 {
     let (nx, nu, horizon) = (ws.nx, ws.nu, ws.horizon);
     ws.new_xs[..nx].copy_from_slice(x0);
@@ -622,6 +634,9 @@ fn forward<D: Dynamics, C: Cost>(
                 + dot(&kt[i * nx..(i + 1) * nx], &ws.dx);
         }
         j += cost.stage(t, x, u);
+        if j >= bound {
+            return j;
+        }
         dynamics.step(x, u, &mut rest[..nx]);
     }
     j + cost.terminal(&ws.new_xs[horizon * nx..])

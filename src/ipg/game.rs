@@ -99,7 +99,15 @@ impl ObstacleShape {
         }
     }
 
+    /// The distance of [`ObstacleShape::signed_distance`] alone (inlined, so that the
+    /// gradient's arithmetic is dropped; same bits).
+    #[inline]
+    pub fn signed_distance_value(&self, p: Vec2) -> f64 {
+        self.signed_distance(p).0
+    }
+
     /// Signed distance from `p` (negative inside) and its gradient.
+    #[inline]
     pub fn signed_distance(&self, p: Vec2) -> (f64, Vec2) {
         match self {
             ObstacleShape::Circle { center, radius } => {
@@ -243,6 +251,20 @@ impl Game {
         for k in 0..4 {
             let d = goal_diff(k, x[k], a.goal[k]);
             c += w[k] * d * d;
+        }
+        c
+    }
+
+    /// [`Game::goal_cost`] skipping zero weights (adding `0 * d^2 = +0` changes nothing for
+    /// finite `d`; the angle wrap it saves is costly).
+    #[inline]
+    fn goal_cost_nonzero(a: &GameAgent, w: &[f64; 4], x: &[f64]) -> f64 {
+        let mut c = 0.0;
+        for k in 0..4 {
+            if w[k] != 0.0 {
+                let d = goal_diff(k, x[k], a.goal[k]);
+                c += w[k] * d * d;
+            }
         }
         c
     }
@@ -415,9 +437,62 @@ impl Game {
 }
 
 impl Cost for Game {
+    /// The sum of [`Game::stage_terms`], bit for bit (same terms, same accumulation order),
+    /// but without the diagnostics split, obstacle gradients, or zero-weight goal entries:
+    /// this runs in every line-search trial.
     fn stage(&self, _t: usize, x: &[f64], u: &[f64]) -> f64 {
-        let s = self.stage_terms(x, u);
-        s.goal + s.input + s.safety + s.reverse + s.obstacles + s.bounds
+        let (mut goal, mut input, mut safety) = (0.0, 0.0, 0.0);
+        let (mut reverse, mut obstacles, mut bounds) = (0.0, 0.0, 0.0);
+        for (i, a) in self.agents.iter().enumerate() {
+            let xi = &x[4 * i..4 * i + 4];
+            let ui = &u[2 * i..2 * i + 2];
+            goal += Self::goal_cost_nonzero(a, &a.q, xi);
+            input += a.r[0] * ui[0] * ui[0] + a.r[1] * ui[1] * ui[1];
+            if xi[3] < 0.0 {
+                reverse += -self.reverse_weight * xi[3];
+            }
+            let p = Vec2::new(xi[0], xi[1]);
+            for o in &self.obstacles {
+                let sd = o.shape.signed_distance_value(p);
+                if sd < o.clearance {
+                    obstacles += o.weight * (sd - o.clearance).powi(2);
+                }
+            }
+            if let Some(w) = &self.walls {
+                for (_, v) in wall_violations(w, xi[0], xi[1]) {
+                    obstacles += w.weight * v * v;
+                }
+            }
+            let b = &a.bounds;
+            let va = (ui[0].abs() - b.a_max).max(0.0);
+            let vw = (ui[1].abs() - b.w_max).max(0.0);
+            let vv = (xi[3] - b.v_max).max(0.0);
+            let vn = b.v_min.map_or(0.0, |m| (m - xi[3]).max(0.0));
+            bounds += self.bounds_weight * (va * va + vw * vw + vv * vv + vn * vn);
+        }
+        for i in 0..self.n() {
+            for j in i + 1..self.n() {
+                let d =
+                    ((x[4 * i] - x[4 * j]).powi(2) + (x[4 * i + 1] - x[4 * j + 1]).powi(2)).sqrt();
+                if d < self.safety_distance {
+                    safety += self.pair_weight * (d - self.safety_distance).powi(2);
+                }
+            }
+        }
+        goal + input + safety + reverse + obstacles + bounds
+    }
+
+    fn nonnegative(&self) -> bool {
+        // Every term is a weight times a square or times -v for v < 0.
+        let w = |v: f64| v >= 0.0;
+        self.agents
+            .iter()
+            .all(|a| a.q.iter().chain(&a.qf).chain(&a.r).all(|&v| w(v)))
+            && w(self.pair_weight)
+            && w(self.reverse_weight)
+            && w(self.bounds_weight)
+            && self.obstacles.iter().all(|o| w(o.weight))
+            && self.walls.is_none_or(|wl| w(wl.weight))
     }
 
     fn stage_derivatives(&self, _t: usize, x: &[f64], u: &[f64], d: &mut StageDerivatives) {
@@ -519,7 +594,7 @@ impl Cost for Game {
         self.agents
             .iter()
             .enumerate()
-            .map(|(i, a)| Self::goal_cost(a, &a.qf, &x[4 * i..4 * i + 4]))
+            .map(|(i, a)| Self::goal_cost_nonzero(a, &a.qf, &x[4 * i..4 * i + 4]))
             .sum()
     }
 
@@ -795,6 +870,63 @@ mod tests {
                 assert!((fd - an).abs() < 1e-7, "d f{r} / d{c}: {an} vs {fd}");
             }
         }
+    }
+
+    /// The line search's stage cost is the diagnostics' sum, bit for bit, in every branch
+    /// (pairs inside and outside d_safe, obstacles, walls, bounds, reversing).
+    #[test]
+    fn fast_stage_cost_equals_the_sum_of_the_terms() {
+        let mut g = base();
+        g.pair_weight = 40.0;
+        g.reverse_weight = 10.0;
+        g.bounds_weight = 10.0;
+        g.agents[1].q[2] = 0.0;
+        g.agents[2].qf = [0.0; 4];
+        g.walls = Some(Walls {
+            x_min: Some(-0.2),
+            x_max: Some(1.0),
+            y_min: Some(-1.2),
+            y_max: Some(0.8),
+            weight: 40.0,
+            clearance: 0.5,
+        });
+        for s in [
+            Shape::Circle {
+                center: [0.6, 0.0],
+                radius: 0.3,
+            },
+            Shape::Rectangle {
+                center: [0.4, -0.3],
+                size: [0.5, 0.3],
+                angle: 0.7,
+            },
+            Shape::Polygon {
+                vertices: vec![[0.3, -0.2], [0.9, 0.1], [0.4, 0.6]],
+            },
+        ] {
+            g.obstacles.push(ObstacleTerm {
+                shape: ObstacleShape::from_shape(&s),
+                weight: 40.0,
+                clearance: 0.5,
+            });
+        }
+        assert!(g.nonnegative());
+        for k in 0..200 {
+            let f = k as f64;
+            let x: Vec<f64> = X
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v + 0.8 * (0.37 * f + 1.3 * i as f64).sin())
+                .collect();
+            let u: Vec<f64> = U.iter().map(|v| v * (0.21 * f).cos() * 1.5).collect();
+            let t = g.stage_terms(&x, &u);
+            let sum = t.goal + t.input + t.safety + t.reverse + t.obstacles + t.bounds;
+            assert_eq!(g.stage(0, &x, &u).to_bits(), sum.to_bits(), "sample {k}");
+            let terms = g.trajectory_terms(&x, &[]);
+            assert_eq!(g.terminal(&x).to_bits(), terms.goal.to_bits(), "sample {k}");
+        }
+        g.pair_weight = -1.0;
+        assert!(!g.nonnegative());
     }
 
     #[test]
