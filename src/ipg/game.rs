@@ -929,6 +929,31 @@ mod tests {
         assert!(!g.nonnegative());
     }
 
+    /// A solve run in rounds (`Solve::run` a few iterations at a time, as the planner does
+    /// to drop duplicate initialisations) takes exactly the steps of one whole `solve`.
+    #[test]
+    fn a_solve_in_rounds_is_the_same_solve() {
+        use crate::ilqr::{Settings, Solve, Workspace, solve};
+        let mut g = base();
+        g.pair_weight = 40.0;
+        g.reverse_weight = 10.0;
+        g.bounds_weight = 10.0;
+        let x0 = g.x0();
+        let settings = Settings::default();
+        let mut ws = Workspace::new(12, 6, 20);
+        let whole = solve(&g, &g, &x0, &settings, &mut ws);
+        assert!(whole.iterations > 7, "{whole:?}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for round in [1, 2, 3, 7] {
+            let mut w = Workspace::new(12, 6, 20);
+            let mut s = Solve::start(&g, &g, &x0, &settings, &mut w);
+            while !s.run(&g, &g, &x0, &settings, &mut w, round) {}
+            assert_eq!(s.report(), whole, "rounds of {round}");
+            assert_eq!(bits(&w.xs), bits(&ws.xs), "rounds of {round}");
+            assert_eq!(bits(&w.us), bits(&ws.us), "rounds of {round}");
+        }
+    }
+
     #[test]
     fn goal_and_input_terms() {
         check("goal+input", &base());

@@ -146,6 +146,12 @@ pub struct IpgConfig {
     /// in T-junctions and U-turns leads into walls. Not in the paper. Default true.
     #[serde(default = "yes")]
     pub route_guidance: bool,
+    /// A solve whose cost fell by less than this fraction over its last 3 iterations
+    /// stops (status `stalled`): most closed-loop solves grind to the iteration limit for
+    /// relative changes of ~1e-5. 0 switches this off. Not in the paper. Default 0 (1e-5
+    /// saves a quarter of the time per step but did not keep the three-agent success).
+    #[serde(default)]
+    pub stall_tolerance: f64,
 }
 
 fn yes() -> bool {
@@ -176,6 +182,13 @@ pub struct MultipleSolutions {
     /// at v = 0 the heading does not move the position to first order. Not in the paper.
     /// Default true.
     pub goal_directed: bool,
+    /// Two initialisations whose iterates' controls agree within this (max over steps and
+    /// entries, in m/s^2 and rad/s) are taken to descend into the same plan: the costlier
+    /// is dropped (checked every 3 iterations). 0 solves every initialisation to its end.
+    /// Not in the paper. Default 0: it saves iterations, but the plan then chosen among
+    /// near-equal candidates differs in the last bits, and the chaotic three-agent hallway
+    /// came out worse in measurements (README, Performance).
+    pub merge_tolerance: f64,
 }
 
 impl Default for MultipleSolutions {
@@ -187,6 +200,7 @@ impl Default for MultipleSolutions {
             std: [0.3, 0.3],
             single_agent: true,
             goal_directed: true,
+            merge_tolerance: 0.0,
         }
     }
 }
@@ -391,6 +405,11 @@ impl IpgConfig {
         nonneg("reverse_weight", self.reverse_weight)?;
         positive("safety_distance", self.safety_distance)?;
         nonneg("obstacle_weight", self.obstacle_weight)?;
+        nonneg("stall_tolerance", self.stall_tolerance)?;
+        nonneg(
+            "multiple_solutions.merge_tolerance",
+            self.multiple_solutions.merge_tolerance,
+        )?;
         nonneg("obstacle_margin", self.obstacle_margin)?;
         nonneg("bounds_weight", self.bounds_weight)?;
         nonneg("arrival_distance", self.arrival_distance)?;
@@ -920,6 +939,86 @@ fn quiet(game: &Game, u: &[f64], gap: f64) -> bool {
     true
 }
 
+/// Iterations between duplicate checks of [`solve_merging`].
+const MERGE_ROUND: usize = 3;
+
+/// Solves every initialisation (in parallel, one workspace each) in rounds of
+/// [`MERGE_ROUND`] iterations. After each round, of two solves whose controls are within
+/// `tolerance` of each other at every step (they are descending into the same local
+/// minimum), the costlier stops and is dropped (the earlier one on a tie): most
+/// initialisations of a closed-loop game end in the same plan, and most of them used to
+/// run to the iteration limit. Returns the reports and which solves were dropped.
+/// A solve whose cost fell by less than the fraction `stall` over a round stops.
+/// With both at 0 nothing is dropped or stopped: every solve runs to its end, bit for bit
+/// as `ilqr::solve` would.
+fn solve_merging(
+    game: &Game,
+    x0: &[f64],
+    settings: &Settings,
+    inits: &[(&'static str, Vec<f64>)],
+    wss: &mut [Workspace],
+    tolerance: f64,
+    stall: f64,
+) -> (Vec<ilqr::Report>, Vec<bool>) {
+    let mut solves: Vec<ilqr::Solve> = wss
+        .par_iter_mut()
+        .zip(inits.par_iter())
+        .map(|(ws, (_, u0))| {
+            ws.us.copy_from_slice(u0);
+            ilqr::Solve::start(game, game, x0, settings, ws)
+        })
+        .collect();
+    let n = solves.len();
+    let mut dropped = vec![false; n];
+    let round = if tolerance > 0.0 || stall > 0.0 {
+        MERGE_ROUND
+    } else {
+        settings.max_iterations
+    };
+    loop {
+        let running = (0..n).filter(|&k| !dropped[k] && !solves[k].done()).count();
+        if running == 0 {
+            break;
+        }
+        wss.par_iter_mut()
+            .zip(solves.par_iter_mut())
+            .zip(dropped.par_iter())
+            .filter(|((_, s), d)| !**d && !s.done())
+            .for_each(|((ws, s), _)| {
+                let before = s.report().cost;
+                s.run(game, game, x0, settings, ws, round);
+                if (before - s.report().cost) < stall * s.report().cost.abs() {
+                    s.stop();
+                }
+            });
+        if tolerance <= 0.0 {
+            continue;
+        }
+        for a in 0..n {
+            for b in a + 1..n {
+                if dropped[a] || dropped[b] || (solves[a].done() && solves[b].done()) {
+                    continue;
+                }
+                let close = wss[a]
+                    .us
+                    .iter()
+                    .zip(&wss[b].us)
+                    .all(|(p, q)| (p - q).abs() <= tolerance);
+                if close {
+                    let (ca, cb) = (solves[a].report().cost, solves[b].report().cost);
+                    // NaN costs never merge (not close in any useful sense).
+                    if cb >= ca {
+                        dropped[b] = true;
+                    } else if ca > cb {
+                        dropped[a] = true;
+                    }
+                }
+            }
+        }
+    }
+    (solves.iter().map(|s| s.report()).collect(), dropped)
+}
+
 /// True when no two agents overlap and no agent is inside an obstacle along the plan.
 fn collision_free(game: &Game, xs: &[f64], radii: &[f64]) -> bool {
     let n = game.n();
@@ -1000,22 +1099,35 @@ impl Planner for IpgPlanner {
             pair_distance: 2.0 * r_max + hard.margin,
             obstacle_distance: self.radius + hard.margin,
         };
-        let results: Vec<ilqr::Report> = self.workspaces[..inits.len()]
-            .par_iter_mut()
-            .zip(inits.par_iter())
-            .map(|(ws, (_, u0))| {
-                ws.us.copy_from_slice(u0);
-                if hard.enabled {
+        let wss = &mut self.workspaces[..inits.len()];
+        let (results, dropped) = if hard.enabled {
+            let results: Vec<ilqr::Report> = wss
+                .par_iter_mut()
+                .zip(inits.par_iter())
+                .map(|(ws, (_, u0))| {
+                    ws.us.copy_from_slice(u0);
                     ilqr::solve_constrained(&game, &game, &cons, &x0, &settings, &hard.outer, ws)
                         .inner
-                } else {
-                    ilqr::solve(&game, &game, &x0, &settings, ws)
-                }
-            })
-            .collect();
+                })
+                .collect();
+            let n = results.len();
+            (results, vec![false; n])
+        } else {
+            let merge = self.cfg.multiple_solutions.merge_tolerance;
+            solve_merging(
+                &game,
+                &x0,
+                &settings,
+                &inits,
+                wss,
+                merge,
+                self.cfg.stall_tolerance,
+            )
+        };
         // Cheapest collision-free solution; the cheapest of all if none is.
-        let usable =
-            |k: usize| results[k].status != Status::NonFinite && results[k].cost.is_finite();
+        let usable = |k: usize| {
+            !dropped[k] && results[k].status != Status::NonFinite && results[k].cost.is_finite()
+        };
         let cheapest = |feasible_only: bool| {
             (0..results.len())
                 .filter(|&k| usable(k))
