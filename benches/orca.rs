@@ -3,7 +3,9 @@
 //! threads. Prints the median wall time per world step (perception + ORCA + move) over
 //! the approach phase (steps 1-100), and for N = 250 also over the dense crossing
 //! (steps 701-800, every agent surrounded).
-//! `cargo bench --bench orca`
+//! `cargo bench --bench orca` (all), or e.g. `cargo bench --bench orca -- lp2d dense 1`
+//! (only configurations matching every word: solver, `N=250`-style size or `dense`, thread
+//! count), for profiling one configuration; `ORCA_BENCH_STEPS=N` times N steps instead of 100.
 
 use std::time::Instant;
 
@@ -51,19 +53,45 @@ fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize) -> f
 }
 
 fn main() {
+    // cargo passes `--bench`; the other words filter.
+    let words: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let wanted = |tags: &[String]| words.iter().all(|w| tags.contains(w));
+    let steps: usize = std::env::var("ORCA_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
     println!("ORCA circle, median ms per step");
     for solver in ["lp2d", "clarabel"] {
-        for n in [250, 1000, 5000] {
+        for (n, phase, skip) in [
+            (250, "approach", 0),
+            (1000, "approach", 0),
+            (5000, "approach", 0),
+            (250, "dense", 700),
+        ] {
+            let tags = |t: usize| {
+                [
+                    solver.to_string(),
+                    format!("N={n}"),
+                    phase.to_string(),
+                    t.to_string(),
+                ]
+            };
+            if !wanted(&tags(1)) && !wanted(&tags(2)) {
+                continue;
+            }
             let scene = circle(n, solver);
-            let one = median_step_ms(&scene, 1, 0, 100);
-            let two = median_step_ms(&scene, 2, 0, 100);
-            println!(
-                "{solver:>8} N={n:>5} approach: {one:8.3} ms (1 thread) {two:8.3} ms (2 threads)"
-            );
+            let ms = |t: usize| {
+                if wanted(&tags(t)) {
+                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, steps))
+                } else {
+                    format!("{:>8}   ", "-")
+                }
+            };
+            let (one, two) = (ms(1), ms(2));
+            println!("{solver:>8} N={n:>5} {phase:<9} {one} (1 thread) {two} (2 threads)");
         }
-        let scene = circle(250, solver);
-        let one = median_step_ms(&scene, 1, 700, 100);
-        let two = median_step_ms(&scene, 2, 700, 100);
-        println!("{solver:>8} N=  250 dense:    {one:8.3} ms (1 thread) {two:8.3} ms (2 threads)");
     }
 }

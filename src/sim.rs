@@ -408,31 +408,36 @@ impl Simulation {
             .planners
             .par_iter_mut()
             .enumerate()
-            .map(|(i, planner)| {
-                if world.status[i] != AgentStatus::Active {
-                    return None;
-                }
-                let others = observe(world, &grid, i);
-                let spec = &world.agents[i];
-                let obs = Observation {
-                    step,
-                    time: step as f64 * dt,
-                    dt,
-                    ego: EgoView {
-                        id: spec.id,
-                        state: world.states[i],
-                        radius: spec.radius,
-                        goal: spec.goal,
-                        limits: spec.limits,
-                        dynamics: spec.dynamics,
-                    },
-                    others: &others,
-                    map: &world.map,
-                };
-                let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
-                    .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
-                Some(result)
-            })
+            // Perception buffers per rayon job, reused across its agents.
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(seen, others), (i, planner)| {
+                    if world.status[i] != AgentStatus::Active {
+                        return None;
+                    }
+                    let limit = planner.max_observed().unwrap_or(usize::MAX);
+                    observe_into(world, &grid, i, limit, seen, others);
+                    let spec = &world.agents[i];
+                    let obs = Observation {
+                        step,
+                        time: step as f64 * dt,
+                        dt,
+                        ego: EgoView {
+                            id: spec.id,
+                            state: world.states[i],
+                            radius: spec.radius,
+                            goal: spec.goal,
+                            limits: spec.limits,
+                            dynamics: spec.dynamics,
+                        },
+                        others,
+                        map: &world.map,
+                    };
+                    let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
+                        .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
+                    Some(result)
+                },
+            )
             .collect();
 
         // Phase 2: all move.
@@ -640,12 +645,33 @@ impl Simulation {
 /// The agents `i` sees, nearest first: within range, not behind an obstacle,
 /// and not behind it beyond `behind_radius`.
 fn observe(w: &World, grid: &SpatialGrid, i: usize) -> Vec<ObservedAgent> {
+    let mut out = Vec::new();
+    observe_into(w, grid, i, usize::MAX, &mut Vec::new(), &mut out);
+    out
+}
+
+/// [`observe`] into reused buffers, keeping only the `limit` nearest: the same agents in
+/// the same order as the first `limit` of the full list.
+fn observe_into(
+    w: &World,
+    grid: &SpatialGrid,
+    i: usize,
+    limit: usize,
+    seen: &mut Vec<(f64, usize)>,
+    out: &mut Vec<ObservedAgent>,
+) {
     let me = &w.agents[i];
     let s = w.states[i];
     let p = s.position();
-    let heading = Vec2::new(s.theta.cos(), s.theta.sin());
     let per = &me.perception;
-    let mut seen: Vec<(f64, usize)> = Vec::new();
+    // Only the rear check needs the heading (sin/cos are not free).
+    let heading = if per.rear_occlusion {
+        Vec2::new(s.theta.cos(), s.theta.sin())
+    } else {
+        Vec2::zeros()
+    };
+    let check_sight = per.line_of_sight && !w.map.obstacles.is_empty();
+    seen.clear();
     grid.for_each_within(p, per.range, |j, d| {
         if j == i {
             return;
@@ -654,21 +680,27 @@ fn observe(w: &World, grid: &SpatialGrid, i: usize) -> Vec<ObservedAgent> {
         if per.rear_occlusion && d > per.behind_radius && (q - p).dot(&heading) < 0.0 {
             return;
         }
-        if per.line_of_sight && !w.map.line_of_sight(p, q) {
+        if check_sight && !w.map.line_of_sight(p, q) {
             return;
         }
         seen.push((d, j));
     });
-    seen.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    seen.into_iter()
-        .map(|(_, j)| ObservedAgent {
-            id: w.agents[j].id,
-            state: w.states[j],
-            radius: w.agents[j].radius,
-            goal_estimate: w.agents[j].goal,
-            is_static: w.status[j] != AgentStatus::Active,
-        })
-        .collect()
+    // Ids are unique, so this order is total and an unstable sort gives the stable result.
+    let nearest = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    if limit < seen.len() {
+        // Select the `limit` nearest first, so that only they are sorted.
+        seen.select_nth_unstable_by(limit, nearest);
+        seen.truncate(limit);
+    }
+    seen.sort_unstable_by(nearest);
+    out.clear();
+    out.extend(seen.iter().map(|&(_, j)| ObservedAgent {
+        id: w.agents[j].id,
+        state: w.states[j],
+        radius: w.agents[j].radius,
+        goal_estimate: w.agents[j].goal,
+        is_static: w.status[j] != AgentStatus::Active,
+    }));
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {

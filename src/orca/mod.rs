@@ -98,7 +98,14 @@ pub fn select_velocity(
                 centre: Vec2::zeros(),
                 radius: max_speed,
             };
-            match socp::nearest(lines, &speed, reach.as_ref(), preferred) {
+            // Proving infeasibility costs clarabel as many iterations as solving; when the
+            // lines clearly conflict, go straight to the fallback.
+            let nearest = if clearly_conflicting(lines, n_obstacle, max_speed, preferred) {
+                Err(socp::SolveError::Infeasible)
+            } else {
+                socp::nearest(lines, &speed, reach.as_ref(), preferred)
+            };
+            match nearest {
                 Ok(v) => (v, Selection::Solved, None),
                 Err(first) => {
                     match socp::least_violation(lines, n_obstacle, &speed, reach.as_ref()) {
@@ -113,6 +120,30 @@ pub fn select_velocity(
             }
         }
     }
+}
+
+/// Least violation (relative to the lines' largest offset, at least 1 m/s) above which no
+/// velocity satisfies the lines for clarabel either: 10 times its loosest feasibility
+/// tolerance (`reduced_tol_feas` 1e-4, for `AlmostSolved`). Checked on the dense Circle
+/// (190 000 such cases): clarabel proved every one infeasible.
+const CLEAR_CONFLICT: f64 = 1e-3;
+
+/// True when the lines leave no velocity inside the speed disc by a clear margin, by RVO2's
+/// exact programs (microseconds): the obstacle lines can be kept and the agent lines then
+/// still cannot all be met within `CLEAR_CONFLICT`.
+fn clearly_conflicting(lines: &[Line], n_obstacle: usize, max_speed: f64, preferred: Vec2) -> bool {
+    let (v, satisfied) = lp2d::program2(lines, max_speed, preferred, false);
+    if satisfied == lines.len() || satisfied < n_obstacle {
+        return false;
+    }
+    let v = lp2d::program3(lines, n_obstacle, satisfied, max_speed, v);
+    let (obstacle, agent) = lines.split_at(n_obstacle);
+    let scale = lines
+        .iter()
+        .map(|l| lines::det(l.direction, l.point).abs())
+        .fold(1.0, f64::max);
+    let worst = agent.iter().map(|l| l.violation(v)).fold(0.0, f64::max);
+    obstacle.iter().all(|l| l.violation(v) <= 1e-9) && worst > CLEAR_CONFLICT * scale
 }
 
 /// The reference library's preferred velocity: toward `target`, shortened to `speed`.
@@ -433,6 +464,11 @@ impl Planner for Orca {
             ("vy".into(), v.y),
         ];
         Ok(plan)
+    }
+
+    fn max_observed(&self) -> Option<usize> {
+        // Only the `max_neighbors` nearest (within `neighbor_dist`) are used.
+        Some(self.cfg.max_neighbors)
     }
 
     fn reset(&mut self) {

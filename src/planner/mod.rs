@@ -114,6 +114,13 @@ pub trait Planner: Send {
     /// Forgets any memory (warm starts, deadlock counters). Default: nothing to forget.
     fn reset(&mut self) {}
 
+    /// At most how many of the observed agents (nearest first) this planner reads, if
+    /// it reads only a prefix of [`Observation::others`]: the world then observes only
+    /// those (a crowd planner needs ten, not hundreds). Default `None`: all.
+    fn max_observed(&self) -> Option<usize> {
+        None
+    }
+
     /// The external-control hook, for planners an embedding program drives.
     fn as_external(&mut self) -> Option<&mut External> {
         None
