@@ -549,8 +549,14 @@ impl Simulation {
             }
             let (pi, ri) = (w.states[i].position(), w.agents[i].radius);
             let track = w.status[i] == AgentStatus::Active;
-            // Agents (each pair once, from its lower index).
-            grid.for_each_within(pi, ri + max_r + CLEARANCE_SEARCH, |j, d| {
+            // Agents (each pair once, from its lower index). Farther ones can neither touch
+            // `i` nor lower its clearance (a running minimum; 1e-9 covers rounding).
+            let reach = if track {
+                CLEARANCE_SEARCH.min(self.metrics[i].min_agent_clearance + 1e-9)
+            } else {
+                0.0
+            };
+            grid.for_each_within(pi, ri + max_r + reach.max(0.0), |j, d| {
                 if j == i {
                     return;
                 }
