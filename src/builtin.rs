@@ -30,6 +30,8 @@ pub const SCENARIOS: &[(&str, &str)] = embed!("scenarios":
     "ipg_u_turn_wide",
     "orca_hallway",
     "orca_t_intersection",
+    "orca_intersection",
+    "orca_u_turn",
     "orca_circle",
     "orca_blocks",
 );

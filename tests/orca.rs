@@ -243,9 +243,15 @@ fn orca_blocks_agents_never_enter_the_blocks() {
 
 #[test]
 fn unicycle_orca_baseline_scenes() {
-    // T-junction: both pass without collision. Hallway: reciprocal avoidance never backs
-    // out (the paper's point), but it must not collide either.
-    for (name, all_reach) in [("orca_t_intersection", true), ("orca_hallway", false)] {
+    // T-junction: both pass without collision. Hallway, crossing and U-turn: reciprocal
+    // avoidance never backs out (the paper's point; all three deadlock until max_steps),
+    // but it must not collide either.
+    for (name, all_reach) in [
+        ("orca_t_intersection", true),
+        ("orca_hallway", false),
+        ("orca_intersection", false),
+        ("orca_u_turn", false),
+    ] {
         let s = ipgsim::Scene::load(name).unwrap();
         let mut sim = s.simulation().unwrap();
         sim.run(|_| {});
