@@ -458,7 +458,9 @@ impl Simulation {
             });
             let next = match moved {
                 Ok((plan, next)) => {
-                    self.last_plans[i] = Some(plan);
+                    if let Some(old) = self.last_plans[i].replace(plan) {
+                        self.planners[i].recycle(old);
+                    }
                     next
                 }
                 Err(e) => {

@@ -214,6 +214,15 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
                 d < 1e-9,
                 "step {k} agent {i}: simulation drifts from RVO2 loop by {d}"
             );
+            // The planner reuses its previous plan: what it reports is this step's.
+            let plan = sim.last_plan(ipgsim::AgentId(i)).unwrap();
+            let reported = Vec2::new(
+                plan.diagnostic("vx").unwrap(),
+                plan.diagnostic("vy").unwrap(),
+            );
+            assert!((reported - new[i]).norm() < 1e-9, "step {k} agent {i}");
+            let status = plan.status.as_deref().unwrap();
+            assert!(["preferred", "solved", "fallback"].contains(&status));
         }
     }
     assert!(

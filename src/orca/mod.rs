@@ -293,6 +293,7 @@ impl PlannerConfig for OrcaConfig {
             statics: Vec::new(),
             neighbours: Vec::new(),
             lines: Vec::new(),
+            spare: None,
         }))
     }
 }
@@ -312,6 +313,8 @@ pub struct Orca {
     statics: Vec<Body>,
     neighbours: Vec<Body>,
     lines: Vec<Line>,
+    /// The plan of the step before, handed back by the world for reuse.
+    spare: Option<Plan>,
 }
 
 impl Orca {
@@ -452,18 +455,48 @@ impl Planner for Orca {
                 Control::Unicycle { a, w }
             }
         };
-        let mut plan = Plan::control(control).with_status(match &why {
-            Some(w) if how == Selection::Failed => format!("failed: {w}"),
-            _ => how.name().to_string(),
-        });
-        plan.diagnostics = vec![
-            ("lines".into(), self.lines.len() as f64),
-            ("obstacle_lines".into(), n_obst as f64),
-            ("fallback".into(), f64::from(how == Selection::Fallback)),
-            ("vx".into(), v.x),
-            ("vy".into(), v.y),
+        // The previous plan's strings are reused: allocating them was a quarter of a
+        // crowd step.
+        let mut plan = self.spare.take().unwrap_or_else(|| Plan::control(control));
+        plan.control = control;
+        plan.trajectory.clear();
+        plan.predictions.clear();
+        let status = plan.status.get_or_insert_with(String::new);
+        status.clear();
+        match &why {
+            Some(w) if how == Selection::Failed => {
+                status.push_str("failed: ");
+                status.push_str(w);
+            }
+            _ => status.push_str(how.name()),
+        }
+        let diagnostics = [
+            ("lines", self.lines.len() as f64),
+            ("obstacle_lines", n_obst as f64),
+            ("fallback", f64::from(how == Selection::Fallback)),
+            ("vx", v.x),
+            ("vy", v.y),
         ];
+        let same_names = plan.diagnostics.len() == diagnostics.len()
+            && plan
+                .diagnostics
+                .iter()
+                .zip(&diagnostics)
+                .all(|(a, b)| a.0 == b.0);
+        if same_names {
+            for (slot, (_, value)) in plan.diagnostics.iter_mut().zip(diagnostics) {
+                slot.1 = value;
+            }
+        } else {
+            plan.diagnostics.clear();
+            plan.diagnostics
+                .extend(diagnostics.iter().map(|&(n, value)| (n.to_string(), value)));
+        }
         Ok(plan)
+    }
+
+    fn recycle(&mut self, old: Plan) {
+        self.spare = Some(old);
     }
 
     fn max_observed(&self) -> Option<usize> {

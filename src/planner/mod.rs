@@ -121,6 +121,12 @@ pub trait Planner: Send {
         None
     }
 
+    /// Takes back this planner's plan of the step before, once a new one replaced it, so
+    /// that its buffers (strings, vectors) can be reused. Default: dropped.
+    fn recycle(&mut self, old: Plan) {
+        drop(old);
+    }
+
     /// The external-control hook, for planners an embedding program drives.
     fn as_external(&mut self) -> Option<&mut External> {
         None
