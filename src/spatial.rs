@@ -11,6 +11,9 @@ pub struct SpatialGrid {
     cell: f64,
     // (cell x, cell y, point index), sorted so each cell is one contiguous run.
     entries: Vec<(i64, i64, usize)>,
+    // (cell x, index of its first entry) per occupied column, so a query searches the
+    // short column list once instead of all entries once per column.
+    columns: Vec<(i64, usize)>,
     points: Vec<Vec2>,
 }
 
@@ -34,9 +37,16 @@ impl SpatialGrid {
             entries.push((cx, cy, i));
         }
         entries.sort_unstable();
+        let mut columns: Vec<(i64, usize)> = Vec::new();
+        for (k, e) in entries.iter().enumerate() {
+            if columns.last().is_none_or(|c| c.0 != e.0) {
+                columns.push((e.0, k));
+            }
+        }
         Self {
             cell,
             entries,
+            columns,
             points: pts,
         }
     }
@@ -62,10 +72,17 @@ impl SpatialGrid {
             }
             return;
         }
-        for cx in x0..=x1 {
-            let lo = self.entries.partition_point(|e| (e.0, e.1) < (cx, y0));
-            for &(ex, ey, i) in &self.entries[lo..] {
-                if ex != cx || ey > y1 {
+        // Occupied columns x0..=x1 in order, each scanned from its first cell >= y0.
+        let first = self.columns.partition_point(|c| c.0 < x0);
+        for (k, &(cx, start)) in self.columns.iter().enumerate().skip(first) {
+            if cx > x1 {
+                break;
+            }
+            let end = self.columns.get(k + 1).map_or(self.entries.len(), |c| c.1);
+            let column = &self.entries[start..end];
+            let lo = column.partition_point(|e| e.1 < y0);
+            for &(_, ey, i) in &column[lo..] {
+                if ey > y1 {
                     break;
                 }
                 let d = (self.points[i] - center).norm();
