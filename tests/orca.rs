@@ -214,6 +214,15 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
                 d < 1e-9,
                 "step {k} agent {i}: simulation drifts from RVO2 loop by {d}"
             );
+            // The planner reuses its previous plan: what it reports is this step's.
+            let plan = sim.last_plan(ipgsim::AgentId(i)).unwrap();
+            let reported = Vec2::new(
+                plan.diagnostic("vx").unwrap(),
+                plan.diagnostic("vy").unwrap(),
+            );
+            assert!((reported - new[i]).norm() < 1e-9, "step {k} agent {i}");
+            let status = plan.status.as_deref().unwrap();
+            assert!(["preferred", "solved", "fallback"].contains(&status));
         }
     }
     assert!(
@@ -243,9 +252,15 @@ fn orca_blocks_agents_never_enter_the_blocks() {
 
 #[test]
 fn unicycle_orca_baseline_scenes() {
-    // T-junction: both pass without collision. Hallway: reciprocal avoidance never backs
-    // out (the paper's point), but it must not collide either.
-    for (name, all_reach) in [("orca_t_intersection", true), ("orca_hallway", false)] {
+    // T-junction: both pass without collision. Hallway, crossing and U-turn: reciprocal
+    // avoidance never backs out (the paper's point; all three deadlock until max_steps),
+    // but it must not collide either.
+    for (name, all_reach) in [
+        ("orca_t_intersection", true),
+        ("orca_hallway", false),
+        ("orca_intersection", false),
+        ("orca_u_turn", false),
+    ] {
         let s = ipgsim::Scene::load(name).unwrap();
         let mut sim = s.simulation().unwrap();
         sim.run(|_| {});

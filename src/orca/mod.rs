@@ -98,7 +98,14 @@ pub fn select_velocity(
                 centre: Vec2::zeros(),
                 radius: max_speed,
             };
-            match socp::nearest(lines, &speed, reach.as_ref(), preferred) {
+            // Proving infeasibility costs clarabel as many iterations as solving; when the
+            // lines clearly conflict, go straight to the fallback.
+            let nearest = if clearly_conflicting(lines, n_obstacle, max_speed, preferred) {
+                Err(socp::SolveError::Infeasible)
+            } else {
+                socp::nearest(lines, &speed, reach.as_ref(), preferred)
+            };
+            match nearest {
                 Ok(v) => (v, Selection::Solved, None),
                 Err(first) => {
                     match socp::least_violation(lines, n_obstacle, &speed, reach.as_ref()) {
@@ -113,6 +120,30 @@ pub fn select_velocity(
             }
         }
     }
+}
+
+/// Least violation (relative to the lines' largest offset, at least 1 m/s) above which no
+/// velocity satisfies the lines for clarabel either: 10 times its loosest feasibility
+/// tolerance (`reduced_tol_feas` 1e-4, for `AlmostSolved`). Checked on the dense Circle
+/// (190 000 such cases): clarabel proved every one infeasible.
+const CLEAR_CONFLICT: f64 = 1e-3;
+
+/// True when the lines leave no velocity inside the speed disc by a clear margin, by RVO2's
+/// exact programs (microseconds): the obstacle lines can be kept and the agent lines then
+/// still cannot all be met within `CLEAR_CONFLICT`.
+fn clearly_conflicting(lines: &[Line], n_obstacle: usize, max_speed: f64, preferred: Vec2) -> bool {
+    let (v, satisfied) = lp2d::program2(lines, max_speed, preferred, false);
+    if satisfied == lines.len() || satisfied < n_obstacle {
+        return false;
+    }
+    let v = lp2d::program3(lines, n_obstacle, satisfied, max_speed, v);
+    let (obstacle, agent) = lines.split_at(n_obstacle);
+    let scale = lines
+        .iter()
+        .map(|l| lines::det(l.direction, l.point).abs())
+        .fold(1.0, f64::max);
+    let worst = agent.iter().map(|l| l.violation(v)).fold(0.0, f64::max);
+    obstacle.iter().all(|l| l.violation(v) <= 1e-9) && worst > CLEAR_CONFLICT * scale
 }
 
 /// The reference library's preferred velocity: toward `target`, shortened to `speed`.
@@ -262,6 +293,7 @@ impl PlannerConfig for OrcaConfig {
             statics: Vec::new(),
             neighbours: Vec::new(),
             lines: Vec::new(),
+            spare: None,
         }))
     }
 }
@@ -281,6 +313,8 @@ pub struct Orca {
     statics: Vec<Body>,
     neighbours: Vec<Body>,
     lines: Vec<Line>,
+    /// The plan of the step before, handed back by the world for reuse.
+    spare: Option<Plan>,
 }
 
 impl Orca {
@@ -421,18 +455,53 @@ impl Planner for Orca {
                 Control::Unicycle { a, w }
             }
         };
-        let mut plan = Plan::control(control).with_status(match &why {
-            Some(w) if how == Selection::Failed => format!("failed: {w}"),
-            _ => how.name().to_string(),
-        });
-        plan.diagnostics = vec![
-            ("lines".into(), self.lines.len() as f64),
-            ("obstacle_lines".into(), n_obst as f64),
-            ("fallback".into(), f64::from(how == Selection::Fallback)),
-            ("vx".into(), v.x),
-            ("vy".into(), v.y),
+        // The previous plan's strings are reused: allocating them was a quarter of a
+        // crowd step.
+        let mut plan = self.spare.take().unwrap_or_else(|| Plan::control(control));
+        plan.control = control;
+        plan.trajectory.clear();
+        plan.predictions.clear();
+        let status = plan.status.get_or_insert_with(String::new);
+        status.clear();
+        match &why {
+            Some(w) if how == Selection::Failed => {
+                status.push_str("failed: ");
+                status.push_str(w);
+            }
+            _ => status.push_str(how.name()),
+        }
+        let diagnostics = [
+            ("lines", self.lines.len() as f64),
+            ("obstacle_lines", n_obst as f64),
+            ("fallback", f64::from(how == Selection::Fallback)),
+            ("vx", v.x),
+            ("vy", v.y),
         ];
+        let same_names = plan.diagnostics.len() == diagnostics.len()
+            && plan
+                .diagnostics
+                .iter()
+                .zip(&diagnostics)
+                .all(|(a, b)| a.0 == b.0);
+        if same_names {
+            for (slot, (_, value)) in plan.diagnostics.iter_mut().zip(diagnostics) {
+                slot.1 = value;
+            }
+        } else {
+            plan.diagnostics.clear();
+            plan.diagnostics
+                .extend(diagnostics.iter().map(|&(n, value)| (n.to_string(), value)));
+        }
         Ok(plan)
+    }
+
+    fn recycle(&mut self, old: Plan) {
+        self.spare = Some(old);
+    }
+
+    fn max_observed(&self) -> Option<usize> {
+        // Only the `max_neighbors` nearest (within `neighbor_dist`) are used.
+        Some(self.cfg.max_neighbors)
     }
 
     fn reset(&mut self) {
