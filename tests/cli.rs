@@ -173,13 +173,30 @@ fn an_unwritable_output_folder_is_an_error_not_a_panic() {
 #[test]
 fn sample_prints_a_scene_that_runs() {
     let dir = tempfile::tempdir().unwrap();
-    let o = ipgsim(&["sample", "t_intersection", "--seed", "4", "--mix", "ipg,blind"]);
+    let o = ipgsim(&[
+        "sample",
+        "t_intersection",
+        "--seed",
+        "4",
+        "--mix",
+        "ipg,blind",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let yaml = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(yaml.starts_with("# Sampled by ipgsim"), "{yaml}");
-    assert!(yaml.contains("seed: 4") && yaml.contains("profile: blind"), "{yaml}");
+    assert!(
+        yaml.contains("seed: 4") && yaml.contains("profile: blind"),
+        "{yaml}"
+    );
     // The same seed gives the same bytes; the file runs as any scene.
-    let again = ipgsim(&["sample", "t_intersection", "--seed", "4", "--mix", "ipg,blind"]);
+    let again = ipgsim(&[
+        "sample",
+        "t_intersection",
+        "--seed",
+        "4",
+        "--mix",
+        "ipg,blind",
+    ]);
     assert_eq!(o.stdout, again.stdout);
     let file = dir.path().join("s.yaml");
     let o = ipgsim(&[

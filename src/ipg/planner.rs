@@ -24,8 +24,8 @@ use crate::dynamics::{Control, Dynamics as Model, Limits, State};
 use crate::geometry::{Shape, Vec2};
 use crate::ilqr::{self, Settings, Status, Workspace};
 use crate::planner::{
-    BlindConfig, BuildContext, ConfigError, Observation, ObservedAgent, Plan, Planner, PlannerConfig,
-    PlannerError, Prediction,
+    BlindConfig, BuildContext, ConfigError, Observation, ObservedAgent, Plan, Planner,
+    PlannerConfig, PlannerError, Prediction,
 };
 use crate::route::CostToGo;
 
@@ -134,8 +134,9 @@ pub struct IpgConfig {
     #[serde(default)]
     pub hard_constraints: HardConstraints,
     /// Replace the plan's first control when it would leave the ego unable to brake to a
-    /// stop clear of walls and obstacles: by braking while turning as planned, straight,
-    /// or fully to either side, whichever first can (not in the paper). Default true.
+    /// stop clear of walls, obstacles and others (assumed to brake too): by braking while
+    /// turning as planned, straight, or fully to either side, whichever first can (not in
+    /// the paper). Default true.
     #[serde(default = "yes")]
     pub safety_filter: bool,
     /// With nobody to play with, follow the route to the goal with the `blind` tracking
@@ -1137,13 +1138,30 @@ impl Planner for IpgPlanner {
             let to = goals_direction(obs, self.cfg.route_guidance).unwrap_or(Vec2::zeros());
             s.v.abs() < 0.3 || crate::geometry::wrap_angle(to.y.atan2(to.x) - s.theta).abs() < 0.5
         };
-        if neighbours.is_empty() && self.cfg.track_when_alone && (self.was_alone || smooth()) {
+        // The route follower ignores agents, so agents standing at their goals nearby
+        // make the ego plan (they are obstacles of its game) rather than follow it.
+        let p = obs.ego.state.position();
+        let static_near = obs.others.iter().any(|o| {
+            o.is_static && (o.state.position() - p).norm() < STATIC_NEAR + obs.ego.radius + o.radius
+        });
+        if neighbours.is_empty()
+            && !static_near
+            && self.cfg.track_when_alone
+            && (self.was_alone || smooth())
+        {
             if !self.was_alone {
                 self.solo.reset(); // re-plan the route from where the interaction left us
                 self.was_alone = true;
             }
             self.previous.clear();
-            return self.solo.plan(obs).map(|p| p.with_status("alone"));
+            let mut plan = self.solo.plan(obs)?;
+            if let Control::Unicycle { a, w } = plan.control
+                && self.cfg.safety_filter
+            {
+                let (fa, fw) = safe_control(obs, (a, w));
+                plan.control = Control::Unicycle { a: fa, w: fw };
+            }
+            return Ok(plan.with_status("alone"));
         }
         self.was_alone = false;
         let goals = self.goals(obs, &neighbours);
@@ -1223,18 +1241,11 @@ impl Planner for IpgPlanner {
         let ws = &self.workspaces[best];
         let report = results[best];
         let (mut a, mut w) = (ws.us[0], ws.us[1]);
-        // Safety filter: soft wall penalties can lose against momentum, so the first
-        // control must leave the ego able to brake to a stop clear of walls.
+        // Safety filter: soft penalties can lose against momentum, so the first control
+        // must leave the ego able to brake to a stop clear of walls and of the others.
         let mut filtered = false;
         if self.cfg.safety_filter && a.is_finite() && w.is_finite() {
-            let (fa, fw) = wall_safe_control(
-                obs.map,
-                &obs.ego.state,
-                (a, w),
-                obs.ego.radius,
-                &obs.ego.limits,
-                obs.dt,
-            );
+            let (fa, fw) = safe_control(obs, (a, w));
             filtered = (fa, fw) != (a, w);
             (a, w) = (fa, fw);
         }
@@ -1303,55 +1314,71 @@ impl Planner for IpgPlanner {
     }
 }
 
-/// Clearance kept by [`wall_safe_control`] beyond touching (m).
-const WALL_SAFE_MARGIN: f64 = 0.005;
+/// An agent standing at its goal closer than this (m, surface to surface) makes an agent
+/// with nobody else around plan instead of following its route.
+const STATIC_NEAR: f64 = 1.0;
+/// Clearance kept by [`safe_control`] beyond touching (m).
+const SAFE_MARGIN: f64 = 0.005;
+/// Others farther than this (m, centre to centre) cannot meet the ego while both brake.
+const SAFE_RANGE: f64 = 4.0;
 
-/// The smallest clearance (body surface to walls and obstacles) along one step under
-/// `(a, w)` and then full braking without turning: what the ego can still guarantee.
+/// The smallest clearance (body surface to walls, obstacles and the `others`) along one
+/// step of the ego under `(a, w)` and then full braking without turning, while every
+/// other brakes too (with the ego's acceleration bound, as the game assumes): what the
+/// ego can still guarantee if everyone reacts.
 fn stopping_clearance(
     map: &crate::map::Map,
     s: &State,
     c: (f64, f64),
     r: f64,
+    others: &[(State, f64)],
     l: &Limits,
     dt: f64,
 ) -> f64 {
-    let clear = |s: &State| {
-        let p = s.position();
-        map.obstacle_distance(p).0.min(map.boundary_clearance(p)) - r
-    };
     let model = Model::Unicycle;
     let step = |s: &State, a: f64, w: f64| {
         model
             .step(s, &Control::Unicycle { a, w }, l, dt)
             .unwrap_or(*s)
     };
+    let brake = |s: &State| step(s, (-s.v / dt).clamp(-l.a_max, l.a_max), 0.0);
+    let clear = |x: &State, others: &[(State, f64)]| {
+        let p = x.position();
+        let walls = map.obstacle_distance(p).0.min(map.boundary_clearance(p)) - r;
+        others
+            .iter()
+            .map(|(o, ro)| (o.position() - p).norm() - r - ro)
+            .fold(walls, f64::min)
+    };
     let mut x = step(s, c.0, c.1);
-    let mut worst = clear(&x);
+    let mut them: Vec<(State, f64)> = others.iter().map(|(o, ro)| (brake(o), *ro)).collect();
+    let mut worst = clear(&x, &them);
     // At most as many steps as stopping from the top speed takes.
     let steps = ((l.v_max.max(-l.v_min) / (l.a_max * dt)).ceil() as usize).clamp(1, 200) + 1;
     for _ in 0..steps {
-        if x.v == 0.0 {
+        if x.v == 0.0 && them.iter().all(|(o, _)| o.v == 0.0) {
             break;
         }
-        let a = (-x.v / dt).clamp(-l.a_max, l.a_max);
-        x = step(&x, a, 0.0);
-        worst = worst.min(clear(&x));
+        x = brake(&x);
+        for (o, _) in them.iter_mut() {
+            *o = brake(o);
+        }
+        worst = worst.min(clear(&x, &them));
     }
     worst
 }
 
-/// `plan` if after it the ego can still stop clear of walls; else the first of braking
-/// with the planned turn, straight, fully left, fully right that can; else whichever of
-/// them keeps the most clearance.
-fn wall_safe_control(
-    map: &crate::map::Map,
-    s: &State,
-    plan: (f64, f64),
-    r: f64,
-    l: &Limits,
-    dt: f64,
-) -> (f64, f64) {
+/// `plan` if after it the ego can still come to a stop clear of walls and of the others
+/// (all braking); else the first of braking with the planned turn, straight, fully
+/// left, fully right that can; else whichever of them keeps the most clearance.
+fn safe_control(obs: &Observation<'_>, plan: (f64, f64)) -> (f64, f64) {
+    let (s, r, l, dt) = (&obs.ego.state, obs.ego.radius, &obs.ego.limits, obs.dt);
+    let others: Vec<(State, f64)> = obs
+        .others
+        .iter()
+        .filter(|o| (o.state.position() - s.position()).norm() < SAFE_RANGE + r + o.radius)
+        .map(|o| (o.state, o.radius))
+        .collect();
     let brake = (-s.v / dt).clamp(-l.a_max, l.a_max);
     let candidates = [
         plan,
@@ -1362,8 +1389,8 @@ fn wall_safe_control(
     ];
     let mut best = (f64::NEG_INFINITY, plan);
     for c in candidates {
-        let clearance = stopping_clearance(map, s, c, r, l, dt);
-        if clearance >= WALL_SAFE_MARGIN {
+        let clearance = stopping_clearance(obs.map, s, c, r, &others, l, dt);
+        if clearance >= SAFE_MARGIN {
             return c;
         }
         if clearance > best.0 {
