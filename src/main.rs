@@ -80,7 +80,8 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
-        /// Also run every mix with this IPG strategy switched off (repeatable).
+        /// Also run every mix with this IPG strategy switched off (repeatable; `a+b`
+        /// switches both off in one variant).
         #[arg(long)]
         ablate: Vec<String>,
         /// Replace the scene's max_steps.

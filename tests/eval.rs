@@ -325,3 +325,35 @@ fn metrics_of_known_episodes() {
         assert!(rec.agents[0].min_agent_clearance.unwrap() <= 0.0);
     }
 }
+
+#[test]
+fn ablations_combine_with_plus() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = EvalOptions {
+        mixes: vec![vec!["ipg".into()]],
+        ablate: vec![
+            "conservative".into(),
+            "multiple_solutions+safety_filter".into(),
+        ],
+        ..options(dir.path(), 0..1)
+    };
+    let labels: Vec<String> = ipgsim::eval::variants(&opts)
+        .iter()
+        .map(|v| v.label())
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "ipg",
+            "ipg -conservative",
+            "ipg -multiple_solutions -safety_filter"
+        ]
+    );
+    let scene = Scene::load("hallway_standard").unwrap();
+    let v = &ipgsim::eval::variants(&opts)[2];
+    let f = sample(&scene, v, 0).unwrap();
+    let json = serde_json::to_value(&f.agents[0].planner).unwrap();
+    assert_eq!(json["multiple_solutions"]["enabled"], false);
+    assert_eq!(json["safety_filter"], false);
+    assert_eq!(json["conservative"]["enabled"], true);
+}

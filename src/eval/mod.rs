@@ -75,7 +75,7 @@ pub struct EvalOptions {
     pub seeds: std::ops::Range<u64>,
     /// Output folder.
     pub out: PathBuf,
-    /// Each strategy adds one variant per mix with that strategy switched off.
+    /// Each entry adds one variant per mix with that strategy switched off (`a+b`: both).
     pub ablate: Vec<String>,
     /// Replaces the scene's `max_steps`.
     pub steps: Option<u64>,
@@ -140,7 +140,11 @@ pub fn variants(opts: &EvalOptions) -> Vec<SampleSpec> {
             out.push(SampleSpec {
                 mix: mix.clone(),
                 agents: opts.agents,
-                ablate: ablate.into_iter().cloned().collect(),
+                // `a+b` switches several strategies off in one variant.
+                ablate: ablate
+                    .into_iter()
+                    .flat_map(|a| a.split('+').map(|s| s.trim().to_string()))
+                    .collect(),
             });
         }
     }

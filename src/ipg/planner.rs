@@ -483,13 +483,17 @@ impl IpgConfig {
 
 /// The strategies of the `ipg` planner that `ipgsim eval --ablate` can switch off
 /// (paper, Appendix B): `multiple_solutions`, `adaptive_safety`, `conservative`,
-/// `deadlock` (detection and resolution), `randomize` (per-agent parameter ranges).
+/// `deadlock` (detection and resolution), `randomize` (per-agent parameter ranges), and
+/// two of ours: `safety_filter` (the braking check on the first control) and `memory`
+/// (others remembered out of sight).
 pub const STRATEGIES: &[&str] = &[
     "multiple_solutions",
     "adaptive_safety",
     "conservative",
     "deadlock",
     "randomize",
+    "safety_filter",
+    "memory",
 ];
 
 #[typetag::serde(name = "ipg")]
@@ -502,6 +506,8 @@ impl PlannerConfig for IpgConfig {
             "conservative" => c.conservative.enabled = false,
             "deadlock" => c.deadlock.enabled = false,
             "randomize" => c.randomize = Randomize::default(),
+            "safety_filter" => c.safety_filter = false,
+            "memory" => c.memory = 0.0,
             _ => return None,
         }
         Some(std::sync::Arc::new(c))
