@@ -136,11 +136,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             steps,
             threads,
         } => {
-            if let Some(n) = threads {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build_global()?;
-            }
+            use_threads(threads)?;
             let r = app::run(&app::RunOptions {
                 scene,
                 out,
@@ -185,11 +181,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             no_solo,
             threads,
         } => {
-            if let Some(n) = threads {
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .build_global()?;
-            }
+            use_threads(threads)?;
             let opts = ipgsim::eval::EvalOptions {
                 scene,
                 mixes: mix
@@ -251,4 +243,14 @@ fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
         ));
     }
     Ok(r)
+}
+
+/// Sets the worker thread count (`--threads`); default: all cores.
+fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
+    }
+    Ok(())
 }
