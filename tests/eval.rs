@@ -124,6 +124,19 @@ fn profile_ranges_are_drawn_and_written() {
     radii.dedup();
     assert_eq!(radii.len(), 4, "every agent gets its own radius");
 
+    // The profile came from a file beside the scene: the sampled scene names it by its
+    // absolute path, so written anywhere else it still finds the same profile.
+    let named = f.agents[0].profile.clone().unwrap();
+    assert!(
+        Path::new(&named).is_absolute() && named.ends_with("varied.yaml"),
+        "{named}"
+    );
+    let elsewhere = tempfile::tempdir().unwrap();
+    let copy = elsewhere.path().join("s.yaml");
+    std::fs::write(&copy, f.to_yaml().unwrap()).unwrap();
+    let back = Scene::load(copy.to_str().unwrap()).unwrap();
+    assert_eq!(back.agents[0].spec.radius, f.agents[0].radius.unwrap());
+
     // Bad ranges are errors naming the profile field.
     std::fs::write(
         agents.join("bad.yaml"),

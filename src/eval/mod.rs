@@ -175,7 +175,7 @@ fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> 
     let mut texts = Vec::new();
     for p in &profiles {
         // Unknown profiles are reported by the sampling check.
-        texts.push(scene.profile(p).map(|(_, t)| t).unwrap_or_default());
+        texts.push(scene.profile(p).map(|(_, t, _)| t).unwrap_or_default());
     }
     let agents = format!("{:?}", opts.agents);
     let solo = opts.solo.to_string();

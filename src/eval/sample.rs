@@ -210,9 +210,15 @@ fn configuration(
         let mut planner: Option<Arc<dyn PlannerConfig>> = e.planner.clone();
         let mut r = e.radius.unwrap_or(0.35);
         if let Some(name) = &e.profile {
-            let (profile, _) = scene
+            let (profile, _, file) = scene
                 .profile(name)
                 .map_err(|err| bad(scene, &format!("agents[{k}].profile"), err.to_string()))?;
+            // A profile read from a file is named by its absolute path, so the sampled
+            // scene finds the same one wherever it is written (a name would be looked up
+            // beside the new file).
+            if let Some(path) = file.and_then(|f| std::fs::canonicalize(f).ok()) {
+                e.profile = Some(path.display().to_string());
+            }
             let mut radius = e.radius;
             let mut limits = e.limits.unwrap_or_default();
             for (field, range) in profile.randomize.fields() {

@@ -247,7 +247,12 @@ pub fn markdown(
         let mut by: BTreeMap<String, [usize; 3]> = BTreeMap::new();
         for rec in records.iter().filter(|x| x.variant == r.variant) {
             for a in &rec.agents {
-                let key = a.profile.clone().unwrap_or_else(|| a.planner.clone());
+                // Profiles read from files are absolute paths: show their names.
+                let key = a.profile.as_deref().map_or(a.planner.clone(), |p| {
+                    std::path::Path::new(p)
+                        .file_stem()
+                        .map_or(p.to_string(), |s| s.to_string_lossy().into_owned())
+                });
                 let c = by.entry(key).or_default();
                 c[match a.outcome {
                     Outcome::Reached => 0,

@@ -450,9 +450,9 @@ impl Scene {
     }
 
     /// Finds and checks the agent profile `name` as this scene's agents would (beside the
-    /// scene file, `../agents`, `IPGSIM_AGENTS_PATH`, the built-ins). Returns the profile
-    /// and its text.
-    pub fn profile(&self, name: &str) -> Result<(Profile, String), SceneError> {
+    /// scene file, `../agents`, `IPGSIM_AGENTS_PATH`, the built-ins). Returns the profile,
+    /// its text, and the file it was read from (`None` for a built-in profile).
+    pub fn profile(&self, name: &str) -> Result<(Profile, String, Option<PathBuf>), SceneError> {
         let spans = SpanTree::empty();
         let mut r = Resolver {
             origin: &self.source,
@@ -461,8 +461,9 @@ impl Scene {
             profiles: BTreeMap::new(),
         };
         let p = r.profile("profile", name)?;
-        let text = r.find_profile(name).map(|(t, _)| t).unwrap_or_default();
-        Ok((p, text))
+        let (text, src) = r.find_profile(name).unwrap_or_default();
+        let file = (!src.starts_with("builtin:")).then(|| PathBuf::from(src));
+        Ok((p, text, file))
     }
 
     /// Builds one planner per agent.
