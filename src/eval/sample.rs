@@ -108,7 +108,7 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
             .map(|p| AgentEntry {
                 name: None,
                 // A path on the command line is relative to the working directory.
-                profile: Some(absolute_profile(p, None)),
+                profile: Some(absolute_profile(p)),
                 planner: None,
                 radius: None,
                 dynamics: None,
@@ -199,12 +199,6 @@ fn configuration(
                     .map_or("agent".into(), profile_stem)
             ),
         });
-
-        if let Some(p) = &template.profile
-            && spec.mix.is_empty()
-        {
-            e.profile = Some(absolute_profile(p, scene.dir.as_deref()));
-        }
 
         // Body parameters: the template's own values win over the profile's ranges.
         let mut planner: Option<Arc<dyn PlannerConfig>> = e.planner.clone();
@@ -318,19 +312,15 @@ fn profile_stem(p: &str) -> String {
         .unwrap_or_else(|| p.to_string())
 }
 
-/// Profile paths are made absolute (names stay names), so the sampled scene finds them
-/// wherever it is written.
-fn absolute_profile(p: &str, dir: Option<&Path>) -> String {
+/// A profile path given on the command line is relative to the working directory: made
+/// absolute here, as the scene would look it up beside itself. Names stay names (profiles
+/// found in files are made absolute after lookup, in [`configuration`]).
+fn absolute_profile(p: &str) -> String {
     let looks_like_path = p.ends_with(".yaml") || p.contains('/');
     if !looks_like_path {
         return p.to_string();
     }
-    let path = Path::new(p);
-    let joined = match dir {
-        Some(d) if path.is_relative() && d.join(path).is_file() => d.join(path),
-        _ => path.to_path_buf(),
-    };
-    std::fs::canonicalize(&joined)
+    std::fs::canonicalize(p)
         .map(|c| c.display().to_string())
         .unwrap_or_else(|_| p.to_string())
 }
