@@ -492,74 +492,91 @@ fn backward<D: Dynamics, C: Cost>(
     mu: f64,
 ) -> Option<f64> {
     // Compile-time sizes for the games' common shapes (1-4 unicycles) let the compiler
-    // unroll and vectorise the short kernels; other sizes take the general path.
+    // keep columns in registers; other sizes take the general path (same bits).
     match (ws.nx, ws.nu) {
-        (4, 2) => backward_sized::<4, 2, D, C>(dynamics, cost, ws, mu),
-        (8, 4) => backward_sized::<8, 4, D, C>(dynamics, cost, ws, mu),
-        (12, 6) => backward_sized::<12, 6, D, C>(dynamics, cost, ws, mu),
-        (16, 8) => backward_sized::<16, 8, D, C>(dynamics, cost, ws, mu),
-        _ => backward_sized::<0, 0, D, C>(dynamics, cost, ws, mu),
+        (4, 2) => backward_fixed::<4, 2, D, C>(dynamics, cost, ws, mu),
+        (8, 4) => backward_fixed::<8, 4, D, C>(dynamics, cost, ws, mu),
+        (12, 6) => backward_fixed::<12, 6, D, C>(dynamics, cost, ws, mu),
+        (16, 8) => backward_fixed::<16, 8, D, C>(dynamics, cost, ws, mu),
+        _ => backward_general(dynamics, cost, ws, mu),
     }
 }
 
-/// [`backward`] with `nx = NX`, `nu = NU` known at compile time (`0, 0`: read from `ws`).
-/// Compiled also for AVX2 and chosen at run time: the kernels are elementwise (no
-/// reassociation, no fused multiply-add), so every version gives the same bits.
-#[multiversion::multiversion(targets("x86_64+avx2", "aarch64+neon"))]
-fn backward_sized<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
+/// The start of every backward step at `t`: Jacobians (as nonzero lists), stage
+/// derivatives, the costate `lam_t` of the exact gradient, and `Q_x`, `Q_u`. Returns
+/// `|dJ/du_t|^2`.
+#[inline(always)]
+fn expand_step<D: Dynamics, C: Cost>(dynamics: &D, cost: &C, ws: &mut Workspace, t: usize) -> f64 {
+    let (nx, nu) = (ws.nx, ws.nu);
+    let x = &ws.xs[t * nx..(t + 1) * nx];
+    let u = &ws.us[t * nu..(t + 1) * nu];
+    ws.nz_fx.clear();
+    ws.nz_fu.clear();
+    if !dynamics.jacobian_nonzeros(x, u, &mut ws.nz_fx, &mut ws.nz_fu) {
+        ws.fx.as_mut_slice().fill(0.0);
+        ws.fu.as_mut_slice().fill(0.0);
+        dynamics.jacobians(x, u, &mut ws.fx, &mut ws.fu);
+        nonzeros(&ws.fx, &mut ws.nz_fx);
+        nonzeros(&ws.fu, &mut ws.nz_fu);
+    }
+    let d = &mut ws.d;
+    d.lx.as_mut_slice().fill(0.0);
+    d.lu.as_mut_slice().fill(0.0);
+    d.lxx.as_mut_slice().fill(0.0);
+    d.luu.as_mut_slice().fill(0.0);
+    d.lux.as_mut_slice().fill(0.0);
+    cost.stage_derivatives(t, x, u, d);
+
+    // Costate of the exact gradient: lam_t = lx + fx' lam_{t+1}; g_t = lu + fu' lam_{t+1}.
+    std::mem::swap(&mut ws.lam, &mut ws.lam_next);
+    let (lam, lam_next) = (ws.lam.as_mut_slice(), ws.lam_next.as_slice());
+    let qu = ws.qu.as_mut_slice();
+    lam.copy_from_slice(d.lx.as_slice());
+    qu.copy_from_slice(d.lu.as_slice()); // temporarily the gradient
+    for &(r, c, v) in &ws.nz_fx {
+        lam[c] += v * lam_next[r];
+    }
+    for &(r, c, v) in &ws.nz_fu {
+        qu[c] += v * lam_next[r];
+    }
+    let grad2 = ws.qu.norm_squared();
+
+    // Q-function expansion around the current trajectory.
+    let (qx, qu, vx) = (ws.qx.as_mut_slice(), ws.qu.as_mut_slice(), ws.vx.as_slice());
+    qx.copy_from_slice(d.lx.as_slice());
+    qu.copy_from_slice(d.lu.as_slice());
+    for &(r, c, v) in &ws.nz_fx {
+        qx[c] += v * vx[r];
+    }
+    for &(r, c, v) in &ws.nz_fu {
+        qu[c] += v * vx[r];
+    }
+    grad2
+}
+
+/// Starts the backward pass: `V_x`, `V_xx` and the costate from the terminal cost.
+fn terminal_value<C: Cost>(cost: &C, ws: &mut Workspace) {
+    let nx = ws.nx;
+    ws.vx.as_mut_slice().fill(0.0);
+    ws.vxx.as_mut_slice().fill(0.0);
+    cost.terminal_derivatives(&ws.xs[ws.horizon * nx..], &mut ws.vx, &mut ws.vxx);
+    ws.lam.as_mut_slice().copy_from_slice(ws.vx.as_slice());
+}
+
+/// [`backward`] for any size.
+fn backward_general<D: Dynamics, C: Cost>(
     dynamics: &D,
     cost: &C,
     ws: &mut Workspace,
     mu: f64,
 ) -> Option<f64> {
-    let (nx, nu) = if NX == 0 { (ws.nx, ws.nu) } else { (NX, NU) };
+    let (nx, nu) = (ws.nx, ws.nu);
     let horizon = ws.horizon;
-    ws.vx.as_mut_slice().fill(0.0);
-    ws.vxx.as_mut_slice().fill(0.0);
-    cost.terminal_derivatives(&ws.xs[horizon * nx..], &mut ws.vx, &mut ws.vxx);
-    ws.lam.as_mut_slice().copy_from_slice(ws.vx.as_slice());
+    terminal_value(cost, ws);
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
-        let x = &ws.xs[t * nx..(t + 1) * nx];
-        let u = &ws.us[t * nu..(t + 1) * nu];
-        ws.nz_fx.clear();
-        ws.nz_fu.clear();
-        if !dynamics.jacobian_nonzeros(x, u, &mut ws.nz_fx, &mut ws.nz_fu) {
-            ws.fx.as_mut_slice().fill(0.0);
-            ws.fu.as_mut_slice().fill(0.0);
-            dynamics.jacobians(x, u, &mut ws.fx, &mut ws.fu);
-            nonzeros(&ws.fx, &mut ws.nz_fx);
-            nonzeros(&ws.fu, &mut ws.nz_fu);
-        }
-        let d = &mut ws.d;
-        d.lx.as_mut_slice().fill(0.0);
-        d.lu.as_mut_slice().fill(0.0);
-        d.lxx.as_mut_slice().fill(0.0);
-        d.luu.as_mut_slice().fill(0.0);
-        d.lux.as_mut_slice().fill(0.0);
-        cost.stage_derivatives(t, x, u, d);
-
-        // Costate of the exact gradient: lam_t = lx + fx' lam_{t+1}; g_t = lu + fu' lam_{t+1}.
-        std::mem::swap(&mut ws.lam, &mut ws.lam_next);
-        ws.lam.as_mut_slice().copy_from_slice(d.lx.as_slice());
-        ws.qu.as_mut_slice().copy_from_slice(d.lu.as_slice()); // temporarily the gradient
-        for &(r, c, v) in &ws.nz_fx {
-            ws.lam[c] += v * ws.lam_next[r];
-        }
-        for &(r, c, v) in &ws.nz_fu {
-            ws.qu[c] += v * ws.lam_next[r];
-        }
-        grad2 += ws.qu.norm_squared();
-
-        // Q-function expansion around the current trajectory.
-        ws.qx.as_mut_slice().copy_from_slice(d.lx.as_slice());
-        ws.qu.as_mut_slice().copy_from_slice(d.lu.as_slice());
-        for &(r, c, v) in &ws.nz_fx {
-            ws.qx[c] += v * ws.vx[r];
-        }
-        for &(r, c, v) in &ws.nz_fu {
-            ws.qu[c] += v * ws.vx[r];
-        }
+        grad2 += expand_step(dynamics, cost, ws, t);
+        let d = &ws.d;
         // VF = Vxx fx and VG = Vxx fu, column by column (Vxx symmetric: column r = row r);
         // then VF' = fx' Vxx, whose columns build Qxx = fx' Vxx fx and Qux' = fx' Vxx fu.
         let vxx = ws.vxx.as_slice();
@@ -620,14 +637,14 @@ fn backward_sized<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
         for i in 0..nu {
             ws.chol[(i, i)] += mu;
         }
-        if !cholesky_in_place(&mut ws.chol) {
+        if !cholesky_in_place(ws.chol.as_mut_slice(), nu) {
             return None;
         }
         let k = &mut ws.gains_k[t * nu..(t + 1) * nu];
         for i in 0..nu {
             k[i] = -ws.qu[i];
         }
-        cholesky_solve(&ws.chol, k);
+        cholesky_solve(ws.chol.as_slice(), nu, k);
         // K' (nx x nu): row i of K is column i of K'; substitution on whole columns.
         let l = ws.chol.as_slice();
         let kt = &mut ws.gains_kt[t * nx * nu..(t + 1) * nx * nu];
@@ -690,6 +707,186 @@ fn backward_sized<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
     Some(grad2.sqrt())
 }
 
+/// `dst[c] += v * src[r]` for every nonzero `(r, c, v)` in order, each run of one column
+/// accumulated in registers (the same operations, in the same order, as one AXPY each).
+#[inline(always)]
+fn accumulate_columns<const N: usize>(
+    nz: &[(usize, usize, f64)],
+    src: &[[f64; N]],
+    dst: &mut [[f64; N]],
+) {
+    let mut k = 0;
+    while k < nz.len() {
+        let c = nz[k].1;
+        let mut acc = dst[c];
+        while k < nz.len() && nz[k].1 == c {
+            let (r, _, v) = nz[k];
+            let s = &src[r];
+            for i in 0..N {
+                acc[i] += v * s[i];
+            }
+            k += 1;
+        }
+        dst[c] = acc;
+    }
+}
+
+/// Columns of a column-major buffer holding `N`-row matrices.
+#[inline(always)]
+fn cols<const N: usize>(m: &[f64]) -> &[[f64; N]] {
+    m.as_chunks::<N>().0
+}
+#[inline(always)]
+fn cols_mut<const N: usize>(m: &mut [f64]) -> &mut [[f64; N]] {
+    m.as_chunks_mut::<N>().0
+}
+
+/// [`backward_general`] with `nx = NX`, `nu = NU` known at compile time, on fixed-size
+/// columns: every element goes through the same operations in the same order, so the
+/// bits are the general path's (tested). Compiled also for AVX2 and chosen at run time:
+/// the kernels are elementwise (no reassociation, no fused multiply-add), so every
+/// version gives the same bits.
+#[multiversion::multiversion(targets("x86_64+avx2", "aarch64+neon"))]
+fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    ws: &mut Workspace,
+    mu: f64,
+) -> Option<f64> {
+    let horizon = ws.horizon;
+    terminal_value(cost, ws);
+    let mut grad2 = 0.0;
+    for t in (0..horizon).rev() {
+        grad2 += expand_step(dynamics, cost, ws, t);
+        let d = &ws.d;
+        // VF = Vxx fx, VG = Vxx fu (Vxx symmetric: column r = row r), VF' = fx' Vxx;
+        // Qxx = lxx + fx' Vxx fx and Qux' = lux' + fx' Vxx fu from VF' columns.
+        let vxx = cols::<NX>(ws.vxx.as_slice());
+        let vf = cols_mut::<NX>(ws.vf.as_mut_slice());
+        vf.fill([0.0; NX]);
+        accumulate_columns(&ws.nz_fx, vxx, vf);
+        let vg = cols_mut::<NX>(ws.vg.as_mut_slice());
+        vg.fill([0.0; NX]);
+        accumulate_columns(&ws.nz_fu, vxx, vg);
+        let vft = cols_mut::<NX>(ws.vft.as_mut_slice());
+        for j in 0..NX {
+            for i in 0..NX {
+                vft[j][i] = vf[i][j];
+            }
+        }
+        let vft = cols::<NX>(ws.vft.as_slice());
+        let qxx = cols_mut::<NX>(ws.qxx.as_mut_slice());
+        qxx.copy_from_slice(cols::<NX>(d.lxx.as_slice()));
+        accumulate_columns(&ws.nz_fx, vft, qxx);
+        let quxt = cols_mut::<NX>(ws.quxt.as_mut_slice());
+        let lux = d.lux.as_slice();
+        for l in 0..NU {
+            for i in 0..NX {
+                quxt[l][i] = lux[l + i * NU];
+            }
+        }
+        accumulate_columns(&ws.nz_fu, vft, quxt);
+        // Quu = luu + fu' VG.
+        let quu = cols_mut::<NU>(ws.quu.as_mut_slice());
+        quu.copy_from_slice(cols::<NU>(d.luu.as_slice()));
+        let vg = cols::<NX>(ws.vg.as_slice());
+        for &(r, c, v) in &ws.nz_fu {
+            for kk in 0..NU {
+                quu[kk][c] += v * vg[kk][r];
+            }
+        }
+
+        // Gains: solve (Q_uu + mu I) [k K] = -[Q_u Q_ux] with the Cholesky factor L.
+        let chol = ws.chol.as_mut_slice();
+        chol.copy_from_slice(ws.quu.as_slice());
+        for i in 0..NU {
+            chol[i + i * NU] += mu;
+        }
+        if !cholesky_in_place(chol, NU) {
+            return None;
+        }
+        let l = cols::<NU>(ws.chol.as_slice());
+        let k = &mut ws.gains_k[t * NU..(t + 1) * NU];
+        for i in 0..NU {
+            k[i] = -ws.qu[i];
+        }
+        cholesky_solve(ws.chol.as_slice(), NU, k);
+        // K' (nx x nu): row i of K is column i of K'; substitution on whole columns.
+        let kt = cols_mut::<NX>(&mut ws.gains_kt[t * NX * NU..(t + 1) * NX * NU]);
+        let quxt = cols::<NX>(ws.quxt.as_slice());
+        for i in 0..NU {
+            let mut col = [0.0; NX];
+            for r in 0..NX {
+                col[r] = -quxt[i][r];
+            }
+            for kk in 0..i {
+                let a = -l[kk][i];
+                for r in 0..NX {
+                    col[r] += a * kt[kk][r];
+                }
+            }
+            let inv = 1.0 / l[i][i];
+            for r in 0..NX {
+                kt[i][r] = col[r] * inv;
+            }
+        }
+        for i in (0..NU).rev() {
+            let mut col = kt[i];
+            for kk in i + 1..NU {
+                let a = -l[i][kk];
+                for r in 0..NX {
+                    col[r] += a * kt[kk][r];
+                }
+            }
+            let inv = 1.0 / l[i][i];
+            for r in 0..NX {
+                kt[i][r] = col[r] * inv;
+            }
+        }
+        let kt = cols::<NX>(&ws.gains_kt[t * NX * NU..(t + 1) * NX * NU]);
+        let k = &ws.gains_k[t * NU..(t + 1) * NU];
+
+        // Value function: Vx = Qx + P k, Vxx = Qxx + P K with P = Qux' - mu K' (see
+        // backward_general).
+        let p = cols_mut::<NX>(ws.pt.as_mut_slice());
+        for c in 0..NU {
+            for i in 0..NX {
+                p[c][i] = quxt[c][i] - mu * kt[c][i];
+            }
+        }
+        let p = cols::<NX>(ws.pt.as_slice());
+        let vx = ws.vx.as_mut_slice();
+        vx.copy_from_slice(ws.qx.as_slice());
+        for c in 0..NU {
+            for i in 0..NX {
+                vx[i] += k[c] * p[c][i];
+            }
+        }
+        // Whole columns (rows past the diagonal are overwritten below), then the upper
+        // triangle mirrored: exactly symmetric.
+        let qxx = cols::<NX>(ws.qxx.as_slice());
+        let vxx = cols_mut::<NX>(ws.vxx.as_mut_slice());
+        for j in 0..NX {
+            // Rows 0..=j, rounded up to whole blocks of four (a vector register).
+            let rows = (j / 4 * 4 + 4).min(NX);
+            let mut col = qxx[j];
+            for c in 0..NU {
+                let a = kt[c][j];
+                for i in 0..rows {
+                    col[i] += a * p[c][i];
+                }
+            }
+            vxx[j] = col;
+        }
+        for j in 0..NX {
+            for i in 0..j {
+                vxx[i][j] = vxx[j][i];
+            }
+        }
+    }
+    Some(grad2.sqrt())
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -705,7 +902,30 @@ fn forward<D: Dynamics, C: Cost>(
     alpha: f64,
     bound: f64,
 ) -> f64 {
-    let (nx, nu, horizon) = (ws.nx, ws.nu, ws.horizon);
+    match (ws.nx, ws.nu) {
+        (4, 2) => forward_sized::<4, 2, D, C>(dynamics, cost, x0, ws, alpha, bound),
+        (8, 4) => forward_sized::<8, 4, D, C>(dynamics, cost, x0, ws, alpha, bound),
+        (12, 6) => forward_sized::<12, 6, D, C>(dynamics, cost, x0, ws, alpha, bound),
+        (16, 8) => forward_sized::<16, 8, D, C>(dynamics, cost, x0, ws, alpha, bound),
+        _ => forward_sized::<0, 0, D, C>(dynamics, cost, x0, ws, alpha, bound),
+    }
+}
+
+/// [`forward`] with `nx = NX`, `nu = NU` known at compile time (`0, 0`: read from `ws`).
+/// The feedback `K dx` is summed row by row in order from -0.0 (as `Iterator::sum`), the
+/// sized version for all controls at once: the same bits, without one latency-bound
+/// chain per control.
+#[inline(always)]
+fn forward_sized<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    x0: &[f64],
+    ws: &mut Workspace,
+    alpha: f64,
+    bound: f64,
+) -> f64 {
+    let (nx, nu) = if NX == 0 { (ws.nx, ws.nu) } else { (NX, NU) };
+    let horizon = ws.horizon;
     ws.new_xs[..nx].copy_from_slice(x0);
     let mut j = 0.0;
     for t in 0..horizon {
@@ -716,10 +936,24 @@ fn forward<D: Dynamics, C: Cost>(
         }
         let kt = &ws.gains_kt[t * nx * nu..(t + 1) * nx * nu];
         let u = &mut ws.new_us[t * nu..(t + 1) * nu];
-        for i in 0..nu {
-            u[i] = ws.us[t * nu + i]
-                + alpha * ws.gains_k[t * nu + i]
-                + dot(&kt[i * nx..(i + 1) * nx], &ws.dx);
+        let ubar = &ws.us[t * nu..(t + 1) * nu];
+        let k = &ws.gains_k[t * nu..(t + 1) * nu];
+        if NX > 0 {
+            let kt = cols::<NX>(kt);
+            let dx = &ws.dx[..NX];
+            let mut acc = [-0.0; NU];
+            for r in 0..NX {
+                for i in 0..NU {
+                    acc[i] += kt[i][r] * dx[r];
+                }
+            }
+            for i in 0..NU {
+                u[i] = ubar[i] + alpha * k[i] + acc[i];
+            }
+        } else {
+            for i in 0..nu {
+                u[i] = ubar[i] + alpha * k[i] + dot(&kt[i * nx..(i + 1) * nx], &ws.dx);
+            }
         }
         j += cost.stage(t, x, u);
         if j >= bound {
@@ -730,10 +964,11 @@ fn forward<D: Dynamics, C: Cost>(
     j + cost.terminal(&ws.new_xs[horizon * nx..])
 }
 
-/// Lower Cholesky factor in place (upper part left as is). False if not positive definite.
-fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
-    let n = m.nrows();
-    let a = m.as_mut_slice(); // column-major: (i, j) at i + j*n
+/// Lower Cholesky factor in place of the column-major `n x n` matrix `a` (upper part
+/// left as is). False if not positive definite.
+#[inline(always)]
+fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    let a = &mut a[..n * n]; // (i, j) at i + j*n
     for j in 0..n {
         let mut d = a[j + j * n];
         for k in 0..j {
@@ -756,9 +991,10 @@ fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
 }
 
 /// Solves `L L' x = b` in place with the factor from [`cholesky_in_place`].
-fn cholesky_solve(m: &DMatrix<f64>, b: &mut [f64]) {
-    let n = m.nrows();
-    let l = m.as_slice();
+#[inline(always)]
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    let l = &l[..n * n];
+    let b = &mut b[..n];
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
@@ -882,16 +1118,74 @@ mod tests {
         }
     }
 
+    /// A dense random LQ problem with a random trajectory in the workspace.
+    fn random_problem(nx: usize, nu: usize, horizon: usize, seed: u64) -> (Lq, Workspace) {
+        let mut state = seed;
+        let mut next = move || {
+            // xorshift: enough for test data.
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % 2000) as f64 / 1000.0 - 1.0
+        };
+        let spd = |n: usize, next: &mut dyn FnMut() -> f64| {
+            let m = DMatrix::from_fn(n, n, |_, _| next());
+            &m * m.transpose() + DMatrix::identity(n, n) * 0.1
+        };
+        let a = DMatrix::identity(nx, nx) + DMatrix::from_fn(nx, nx, |_, _| 0.1 * next());
+        let mut b = DMatrix::from_fn(nx, nu, |_, _| next());
+        b[(0, 0)] = 0.0; // a structural zero, skipped by the nonzero lists
+        let p = Lq {
+            a,
+            b,
+            q: spd(nx, &mut next),
+            r: spd(nu, &mut next),
+            qf: spd(nx, &mut next),
+        };
+        let mut ws = Workspace::new(nx, nu, horizon);
+        for u in ws.us.iter_mut() {
+            *u = next();
+        }
+        let x0: Vec<f64> = (0..nx).map(|_| next()).collect();
+        let us = ws.us.clone();
+        rollout(&p, &p, &x0, &us, &mut ws.xs);
+        (p, ws)
+    }
+
+    #[test]
+    fn fixed_size_kernels_give_the_general_paths_bits() {
+        for (nx, nu) in [(4, 2), (8, 4), (12, 6), (16, 8)] {
+            let (p, mut ws) = random_problem(nx, nu, 7, 0x9e37 + nx as u64);
+            let mut general = Workspace::new(nx, nu, 7);
+            general.xs.copy_from_slice(&ws.xs);
+            general.us.copy_from_slice(&ws.us);
+            let mu = 1e-3;
+            let g1 = backward(&p, &p, &mut ws, mu).unwrap();
+            let g2 = backward_general(&p, &p, &mut general, mu).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(g1.to_bits(), g2.to_bits(), "gradient norm, {nx}x{nu}");
+            assert_eq!(bits(&ws.gains_k), bits(&general.gains_k), "k, {nx}x{nu}");
+            assert_eq!(bits(&ws.gains_kt), bits(&general.gains_kt), "K, {nx}x{nu}");
+            assert_eq!(bits(ws.vxx.as_slice()), bits(general.vxx.as_slice()));
+            assert!(ws.gains_kt.iter().any(|&v| v != 0.0));
+            let x0 = ws.xs[..nx].to_vec();
+            let j1 = forward(&p, &p, &x0, &mut ws, 0.5, f64::INFINITY);
+            let j2 = forward_sized::<0, 0, _, _>(&p, &p, &x0, &mut general, 0.5, f64::INFINITY);
+            assert_eq!(j1.to_bits(), j2.to_bits(), "trial cost, {nx}x{nu}");
+            assert_eq!(bits(&ws.new_us), bits(&general.new_us), "trial controls");
+        }
+    }
+
     #[test]
     fn cholesky_solves() {
         let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
         let mut l = a.clone();
-        assert!(cholesky_in_place(&mut l));
+        assert!(cholesky_in_place(l.as_mut_slice(), 3));
         let mut b = [1.0, 2.0, 3.0];
-        cholesky_solve(&l, &mut b);
+        cholesky_solve(l.as_slice(), 3, &mut b);
         let back = &a * DVector::from_column_slice(&b);
         assert!((back - DVector::from_vec(vec![1.0, 2.0, 3.0])).norm() < 1e-12);
         let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert!(!cholesky_in_place(&mut bad));
+        assert!(!cholesky_in_place(bad.as_mut_slice(), 2));
     }
 }

@@ -106,6 +106,36 @@ impl ObstacleShape {
         self.signed_distance(p).0
     }
 
+    /// True when `p` is certainly at least `limit` from the shape (`limit > 0`), found
+    /// by a cheap bound: a separating edge or box side, or the circle's distance. A point
+    /// it clears would have had [`ObstacleShape::signed_distance`] `>= limit` (the bound
+    /// carries a margin of 1e-9 relative, far above rounding), so a penalty that starts
+    /// below `limit` is skipped with the same bits; the game's hot loops call it first.
+    #[inline]
+    pub fn clear_of(&self, p: Vec2, limit: f64) -> bool {
+        let limit = limit + 1e-9 * (1.0 + limit.abs());
+        match self {
+            ObstacleShape::Circle { center, radius } => {
+                (p - center).norm_squared() >= (limit + radius) * (limit + radius)
+            }
+            ObstacleShape::Box {
+                center,
+                half,
+                cos,
+                sin,
+            } => {
+                let d = p - center;
+                let lx = cos * d.x + sin * d.y;
+                let ly = -sin * d.x + cos * d.y;
+                lx.abs() - half.x >= limit || ly.abs() - half.y >= limit
+            }
+            ObstacleShape::Polygon { vertices, normals } => {
+                // Convex: the polygon lies behind every edge's line.
+                (0..vertices.len()).any(|k| normals[k].dot(&(p - vertices[k])) >= limit)
+            }
+        }
+    }
+
     /// Signed distance from `p` (negative inside) and its gradient.
     #[inline]
     pub fn signed_distance(&self, p: Vec2) -> (f64, Vec2) {
@@ -453,6 +483,9 @@ impl Cost for Game {
             }
             let p = Vec2::new(xi[0], xi[1]);
             for o in &self.obstacles {
+                if o.clearance > 0.0 && o.shape.clear_of(p, o.clearance) {
+                    continue;
+                }
                 let sd = o.shape.signed_distance_value(p);
                 if sd < o.clearance {
                     obstacles += o.weight * (sd - o.clearance).powi(2);
@@ -515,6 +548,9 @@ impl Cost for Game {
             }
             let p = Vec2::new(xi[0], xi[1]);
             for ob in &self.obstacles {
+                if ob.clearance > 0.0 && ob.shape.clear_of(p, ob.clearance) {
+                    continue;
+                }
                 let (sd, g) = ob.shape.signed_distance(p);
                 if sd < ob.clearance {
                     let e = sd - ob.clearance;
@@ -1080,6 +1116,52 @@ mod tests {
                     c.signed_distance(p)
                 );
             }
+        }
+    }
+
+    #[test]
+    fn clear_of_never_skips_a_penalised_point() {
+        let shapes = [
+            Shape::Circle {
+                center: [1.0, 2.0],
+                radius: 0.7,
+            },
+            Shape::Rectangle {
+                center: [0.5, -0.5],
+                size: [2.0, 1.0],
+                angle: 0.4,
+            },
+            Shape::Rectangle {
+                center: [0.0, 1.55],
+                size: [2.0, 1.9],
+                angle: 0.0,
+            },
+            Shape::Polygon {
+                vertices: vec![[0.0, 0.0], [2.0, 0.5], [1.0, 2.0], [-0.5, 1.0]],
+            },
+        ];
+        for s in &shapes {
+            let o = ObstacleShape::from_shape(s);
+            let (mut cleared, mut near) = (0, 0);
+            for k in 0..4000 {
+                let a = k as f64 * 0.731;
+                let r = 0.0013 * k as f64 % 4.0;
+                let p = Vec2::new(0.7 + r * a.cos(), 0.6 + r * a.sin());
+                for limit in [0.05, 0.4, 0.45] {
+                    let sd = o.signed_distance(p).0;
+                    if o.clear_of(p, limit) {
+                        cleared += 1;
+                        assert!(sd >= limit, "{s:?} at {p:?}: cleared but sd {sd} < {limit}");
+                    } else if sd < limit {
+                        near += 1;
+                    }
+                }
+            }
+            // The bound is useful: it clears most far points, and the test saw both kinds.
+            assert!(
+                cleared > 1000 && near > 100,
+                "{s:?}: {cleared} cleared, {near} near"
+            );
         }
     }
 }
