@@ -855,8 +855,9 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
             }
         }
         let p = cols::<NX>(ws.pt.as_slice());
-        let vx = ws.vx.as_mut_slice();
+        let vx: &mut [f64; NX] = ws.vx.as_mut_slice().try_into().unwrap();
         vx.copy_from_slice(ws.qx.as_slice());
+        let k: &[f64; NU] = k.try_into().unwrap();
         for c in 0..NU {
             for i in 0..NX {
                 vx[i] += k[c] * p[c][i];
@@ -866,17 +867,20 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
         // triangle mirrored: exactly symmetric.
         let qxx = cols::<NX>(ws.qxx.as_slice());
         let vxx = cols_mut::<NX>(ws.vxx.as_mut_slice());
+        const { assert!(NX % 4 == 0) };
         for j in 0..NX {
-            // Rows 0..=j, rounded up to whole blocks of four (a vector register).
-            let rows = (j / 4 * 4 + 4).min(NX);
-            let mut col = qxx[j];
-            for c in 0..NU {
-                let a = kt[c][j];
-                for i in 0..rows {
-                    col[i] += a * p[c][i];
+            // Rows 0..=j, in whole blocks of four (a vector register).
+            for b in 0..=j / 4 {
+                let mut acc: [f64; 4] = qxx[j][4 * b..4 * b + 4].try_into().unwrap();
+                for c in 0..NU {
+                    let a = kt[c][j];
+                    let pc: &[f64; 4] = p[c][4 * b..4 * b + 4].try_into().unwrap();
+                    for q in 0..4 {
+                        acc[q] += a * pc[q];
+                    }
                 }
+                vxx[j][4 * b..4 * b + 4].copy_from_slice(&acc);
             }
-            vxx[j] = col;
         }
         for j in 0..NX {
             for i in 0..j {
@@ -887,6 +891,7 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
     Some(grad2.sqrt())
 }
 
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
