@@ -155,13 +155,18 @@ pub struct IpgConfig {
     #[serde(default = "d_memory")]
     pub memory: f64,
     /// A solve whose cost fell by less than this fraction over its last 3 iterations
-    /// stops (status `stalled`): most closed-loop solves grind to the iteration limit for
-    /// relative changes of ~1e-5. 0 switches this off. Not in the paper. Default 0 (1e-5
-    /// saves a quarter of the time per step but did not keep the three-agent success).
-    #[serde(default)]
+    /// stops (status `stalled`): without it 79% of closed-loop solves grind to the
+    /// iteration limit, and half their iterations come after the cost is within 1e-4 of
+    /// where it ends. 0 switches this off (every solve runs to the gradient tolerance or
+    /// `solver.max_iterations`). Not in the paper. Default 1e-3: 2-2.6x less time per
+    /// step, success within the noise of 360 evaluation episodes (docs/results.md).
+    #[serde(default = "d_stall")]
     pub stall_tolerance: f64,
 }
 
+fn d_stall() -> f64 {
+    1e-3
+}
 fn d_memory() -> f64 {
     2.0
 }
