@@ -867,7 +867,7 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
         // triangle mirrored: exactly symmetric.
         let qxx = cols::<NX>(ws.qxx.as_slice());
         let vxx = cols_mut::<NX>(ws.vxx.as_mut_slice());
-        const { assert!(NX % 4 == 0) };
+        const { assert!(NX.is_multiple_of(4)) };
         for j in 0..NX {
             // Rows 0..=j, in whole blocks of four (a vector register).
             for b in 0..=j / 4 {

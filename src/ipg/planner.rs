@@ -1503,7 +1503,7 @@ mod tests {
         let x0 = game.x0();
         let settings = d_solver();
         let inits = inits(nu, t_len);
-        let mut run = |stall: f64| {
+        let run = |stall: f64| {
             let mut wss: Vec<Workspace> = (0..inits.len())
                 .map(|_| Workspace::new(nx, nu, t_len))
                 .collect();
