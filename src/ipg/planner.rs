@@ -1474,17 +1474,31 @@ mod tests {
         ]
     }
 
+    const NX: usize = 8;
+    const NU: usize = 4;
+    const T_LEN: usize = 20;
+
+    /// `solve_merging` of the head-on game from [`inits`] with no merging and this stall
+    /// tolerance: the reports, which were dropped, and the workspaces.
+    fn solve_all(stall: f64) -> (Vec<ilqr::Report>, Vec<bool>, Vec<Workspace>) {
+        let game = head_on();
+        let inits = inits(NU, T_LEN);
+        let mut wss: Vec<Workspace> = (0..inits.len())
+            .map(|_| Workspace::new(NX, NU, T_LEN))
+            .collect();
+        let (reports, dropped) =
+            solve_merging(&game, &game.x0(), &d_solver(), &inits, &mut wss, 0.0, stall);
+        (reports, dropped, wss)
+    }
+
     #[test]
     fn without_tolerances_every_solve_is_ilqr_solve_bit_for_bit() {
         let game = head_on();
-        let (nx, nu, t_len) = (8, 4, 20);
+        let (nx, nu, t_len) = (NX, NU, T_LEN);
         let x0 = game.x0();
         let settings = d_solver();
         let inits = inits(nu, t_len);
-        let mut wss: Vec<Workspace> = (0..inits.len())
-            .map(|_| Workspace::new(nx, nu, t_len))
-            .collect();
-        let (reports, dropped) = solve_merging(&game, &x0, &settings, &inits, &mut wss, 0.0, 0.0);
+        let (reports, dropped, wss) = solve_all(0.0);
         assert!(dropped.iter().all(|d| !d));
         for (k, (_, u0)) in inits.iter().enumerate() {
             let mut ws = Workspace::new(nx, nu, t_len);
@@ -1499,23 +1513,13 @@ mod tests {
     #[test]
     fn stopping_stalled_solves_saves_iterations_and_keeps_the_best_plan_close() {
         let game = head_on();
-        let (nx, nu, t_len) = (8, 4, 20);
         let x0 = game.x0();
-        let settings = d_solver();
-        let inits = inits(nu, t_len);
-        let run = |stall: f64| {
-            let mut wss: Vec<Workspace> = (0..inits.len())
-                .map(|_| Workspace::new(nx, nu, t_len))
-                .collect();
-            let (reports, _) = solve_merging(&game, &x0, &settings, &inits, &mut wss, 0.0, stall);
-            let start: Vec<f64> = inits
-                .iter()
-                .map(|(_, u)| ilqr::rollout(&game, &game, &x0, u, &mut vec![0.0; (t_len + 1) * nx]))
-                .collect();
-            (reports, start)
-        };
-        let (full, start) = run(0.0);
-        let (stalled, _) = run(d_stall());
+        let start: Vec<f64> = inits(NU, T_LEN)
+            .iter()
+            .map(|(_, u)| ilqr::rollout(&game, &game, &x0, u, &mut vec![0.0; (T_LEN + 1) * NX]))
+            .collect();
+        let (full, _, _) = solve_all(0.0);
+        let (stalled, _, _) = solve_all(d_stall());
         let its = |r: &[ilqr::Report]| r.iter().map(|r| r.iterations).sum::<usize>();
         assert!(
             its(&stalled) < its(&full),
