@@ -106,14 +106,17 @@ impl ObstacleShape {
         self.signed_distance(p).0
     }
 
-    /// True when `p` is certainly at least `limit` from the shape (`limit > 0`), found
-    /// by a cheap bound: a separating edge or box side, or the circle's distance. A point
+    /// True when `p` is certainly at least `limit` from the shape (never for `limit <= 0`),
+    /// found by a cheap bound: a separating edge or box side, or the circle's distance. A point
     /// it clears would have had [`ObstacleShape::signed_distance`] `>= limit` (the bound
     /// carries a margin of 1e-9 relative, far above rounding), so a penalty that starts
     /// below `limit` is skipped with the same bits; the game's hot loops call it first.
     #[inline]
     pub fn clear_of(&self, p: Vec2, limit: f64) -> bool {
-        let limit = limit + 1e-9 * (1.0 + limit.abs());
+        if !(limit > 0.0) {
+            return false;
+        }
+        let limit = limit + 1e-9 * (1.0 + limit);
         match self {
             ObstacleShape::Circle { center, radius } => {
                 (p - center).norm_squared() >= (limit + radius) * (limit + radius)
@@ -483,7 +486,7 @@ impl Cost for Game {
             }
             let p = Vec2::new(xi[0], xi[1]);
             for o in &self.obstacles {
-                if o.clearance > 0.0 && o.shape.clear_of(p, o.clearance) {
+                if o.shape.clear_of(p, o.clearance) {
                     continue;
                 }
                 let sd = o.shape.signed_distance_value(p);
@@ -548,7 +551,7 @@ impl Cost for Game {
             }
             let p = Vec2::new(xi[0], xi[1]);
             for ob in &self.obstacles {
-                if ob.clearance > 0.0 && ob.shape.clear_of(p, ob.clearance) {
+                if ob.shape.clear_of(p, ob.clearance) {
                     continue;
                 }
                 let (sd, g) = ob.shape.signed_distance(p);
@@ -1085,10 +1088,9 @@ mod tests {
         check("walls", &g);
     }
 
-    #[test]
-    fn signed_distance_matches_the_map_geometry() {
-        use crate::geometry::Collider;
-        let shapes = [
+    /// One shape of each kind (the box rotated), for the geometry tests.
+    fn map_shapes() -> Vec<Shape> {
+        vec![
             Shape::Circle {
                 center: [1.0, 2.0],
                 radius: 0.7,
@@ -1101,8 +1103,13 @@ mod tests {
             Shape::Polygon {
                 vertices: vec![[0.0, 0.0], [2.0, 0.5], [1.0, 2.0], [-0.5, 1.0]],
             },
-        ];
-        for s in &shapes {
+        ]
+    }
+
+    #[test]
+    fn signed_distance_matches_the_map_geometry() {
+        use crate::geometry::Collider;
+        for s in &map_shapes() {
             let o = ObstacleShape::from_shape(s);
             let c = Collider::new(s.clone()).unwrap();
             for k in 0..200 {
@@ -1121,25 +1128,13 @@ mod tests {
 
     #[test]
     fn clear_of_never_skips_a_penalised_point() {
-        let shapes = [
-            Shape::Circle {
-                center: [1.0, 2.0],
-                radius: 0.7,
-            },
-            Shape::Rectangle {
-                center: [0.5, -0.5],
-                size: [2.0, 1.0],
-                angle: 0.4,
-            },
-            Shape::Rectangle {
-                center: [0.0, 1.55],
-                size: [2.0, 1.9],
-                angle: 0.0,
-            },
-            Shape::Polygon {
-                vertices: vec![[0.0, 0.0], [2.0, 0.5], [1.0, 2.0], [-0.5, 1.0]],
-            },
-        ];
+        let mut shapes = map_shapes();
+        // An axis-aligned wall of the standard hallway.
+        shapes.push(Shape::Rectangle {
+            center: [0.0, 1.55],
+            size: [2.0, 1.9],
+            angle: 0.0,
+        });
         for s in &shapes {
             let o = ObstacleShape::from_shape(s);
             let (mut cleared, mut near) = (0, 0);
