@@ -127,10 +127,8 @@ impl ObstacleShape {
                 cos,
                 sin,
             } => {
-                let d = p - center;
-                let lx = cos * d.x + sin * d.y;
-                let ly = -sin * d.x + cos * d.y;
-                lx.abs() - half.x >= limit || ly.abs() - half.y >= limit
+                let l = box_frame(p, *center, *cos, *sin);
+                l.x.abs() - half.x >= limit || l.y.abs() - half.y >= limit
             }
             ObstacleShape::Polygon { vertices, normals } => {
                 // Convex: the polygon lies behind every edge's line.
@@ -155,9 +153,7 @@ impl ObstacleShape {
                 cos,
                 sin,
             } => {
-                let d = p - center;
-                // Into the box frame.
-                let l = Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y);
+                let l = box_frame(p, *center, *cos, *sin);
                 let (sx, sy) = (sign(l.x), sign(l.y));
                 let qx = l.x.abs() - half.x;
                 let qy = l.y.abs() - half.y;
@@ -210,6 +206,13 @@ impl ObstacleShape {
             }
         }
     }
+}
+
+/// `p` in the frame of a box centred at `center`, rotated by the angle of `cos`, `sin`.
+#[inline(always)]
+fn box_frame(p: Vec2, center: Vec2, cos: f64, sin: f64) -> Vec2 {
+    let d = p - center;
+    Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
 }
 
 fn sign(x: f64) -> f64 {
