@@ -265,6 +265,9 @@ pub struct Simulation {
     world: World,
     planners: Vec<Box<dyn Planner>>,
     last_plans: Vec<Option<Plan>>,
+    /// Per agent, the radius its last k-nearest search needed (m; NaN before the first):
+    /// where the next search starts. Only speed depends on it, never a result.
+    search_radius: Vec<f64>,
     metrics: Vec<AgentMetrics>,
     events: Vec<Event>,
     contacts: BTreeSet<(usize, Contact)>,
@@ -305,6 +308,7 @@ impl Simulation {
             },
             planners,
             last_plans: vec![None; n],
+            search_radius: vec![f64::NAN; n],
             metrics: vec![AgentMetrics::new(); n],
             events: Vec::new(),
             contacts: BTreeSet::new(),
@@ -373,24 +377,30 @@ impl Simulation {
         if id.0 >= self.world.agents.len() {
             return Err(SimError::NoSuchAgent(id));
         }
-        let grid = self.grid();
-        Ok(observe(&self.world, &grid, id.0))
+        let snap = self.snapshot();
+        Ok(observe(&self.world, &snap, id.0))
     }
 
-    fn grid(&self) -> SpatialGrid {
+    /// The step's perception index: a grid of the present agents and their velocities.
+    fn snapshot(&self) -> Snapshot {
         let w = &self.world;
-        let cell = w
-            .agents
-            .iter()
-            .map(|a| a.perception.range)
-            .fold(0.0f64, f64::max)
-            .clamp(1.0, 50.0);
-        SpatialGrid::build(
-            (0..w.agents.len())
-                .filter(|&i| w.status[i].is_present())
-                .map(|i| (i, w.states[i].position())),
-            cell,
-        )
+        // A quarter of the longest range: a k-nearest search in a crowd then looks at a
+        // few small cells, and a full-range one at 9 x 9 cells.
+        let cell = 0.25
+            * w.agents
+                .iter()
+                .map(|a| a.perception.range)
+                .fold(0.0f64, f64::max)
+                .clamp(4.0, 200.0);
+        Snapshot {
+            grid: SpatialGrid::build(
+                (0..w.agents.len())
+                    .filter(|&i| w.status[i].is_present())
+                    .map(|i| (i, w.states[i].position())),
+                cell,
+            ),
+            velocities: w.states.iter().map(State::velocity).collect(),
+        }
     }
 
     /// Advances one step. Returns false (and does nothing) once the episode has ended.
@@ -400,23 +410,24 @@ impl Simulation {
         }
         let dt = self.settings.dt;
         let step = self.world.step;
-        let grid = self.grid();
+        let snap = self.snapshot();
 
         // Phase 1: every active agent decides from the same snapshot.
         let world = &self.world;
-        let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
+        let decisions: Vec<Option<(Result<Plan, PlannerError>, f64)>> = self
             .planners
             .par_iter_mut()
+            .zip(&self.search_radius)
             .enumerate()
             // Perception buffers per rayon job, reused across its agents.
             .map_init(
                 || (Vec::new(), Vec::new()),
-                |(seen, others), (i, planner)| {
+                |(seen, others), (i, (planner, &start))| {
                     if world.status[i] != AgentStatus::Active {
                         return None;
                     }
                     let limit = planner.max_observed().unwrap_or(usize::MAX);
-                    observe_into(world, &grid, i, limit, seen, others);
+                    let searched = observe_into(world, &snap, i, limit, start, seen, others);
                     let spec = &world.agents[i];
                     let obs = Observation {
                         step,
@@ -435,7 +446,7 @@ impl Simulation {
                     };
                     let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
                         .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
-                    Some(result)
+                    Some((result, searched))
                 },
             )
             .collect();
@@ -443,7 +454,10 @@ impl Simulation {
         // Phase 2: all move.
         let mut planner_failed = false;
         for (i, decision) in decisions.into_iter().enumerate() {
-            let Some(decision) = decision else { continue };
+            let Some((decision, searched)) = decision else {
+                continue;
+            };
+            self.search_radius[i] = searched;
             let spec = &self.world.agents[i];
             let state = self.world.states[i];
             let moved = decision.and_then(|plan| {
@@ -650,24 +664,36 @@ impl Simulation {
     }
 }
 
+/// One step's perception index, built once from the snapshot all agents decide from.
+struct Snapshot {
+    grid: SpatialGrid,
+    /// `states[i].velocity()` for every agent (one sine and cosine each per step).
+    velocities: Vec<Vec2>,
+}
+
 /// The agents `i` sees, nearest first: within range, not behind an obstacle,
 /// and not behind it beyond `behind_radius`.
-fn observe(w: &World, grid: &SpatialGrid, i: usize) -> Vec<ObservedAgent> {
+fn observe(w: &World, snap: &Snapshot, i: usize) -> Vec<ObservedAgent> {
     let mut out = Vec::new();
-    observe_into(w, grid, i, usize::MAX, &mut Vec::new(), &mut out);
+    observe_into(w, snap, i, usize::MAX, f64::NAN, &mut Vec::new(), &mut out);
     out
 }
 
 /// [`observe`] into reused buffers, keeping only the `limit` nearest: the same agents in
-/// the same order as the first `limit` of the full list.
+/// the same order as the first `limit` of the full list. The search starts at radius
+/// `start` (when finite, else the full range) and doubles until `limit` agents are seen
+/// or the range is reached: all agents closer than the search radius were seen, so those
+/// `limit` are the nearest. Returns a start for the next step's search (`limit`-th
+/// distance plus a quarter).
 fn observe_into(
     w: &World,
-    grid: &SpatialGrid,
+    snap: &Snapshot,
     i: usize,
     limit: usize,
+    start: f64,
     seen: &mut Vec<(f64, usize)>,
     out: &mut Vec<ObservedAgent>,
-) {
+) -> f64 {
     let me = &w.agents[i];
     let s = w.states[i];
     let p = s.position();
@@ -679,20 +705,32 @@ fn observe_into(
         Vec2::zeros()
     };
     let check_sight = per.line_of_sight && !w.map.obstacles.is_empty();
-    seen.clear();
-    grid.for_each_within(p, per.range, |j, d| {
-        if j == i {
-            return;
+    // Never below 1/16 of the range, so that the doubling ends in a few rounds.
+    let mut radius = if limit == usize::MAX || !start.is_finite() {
+        per.range
+    } else {
+        start.max(per.range / 16.0).min(per.range)
+    };
+    loop {
+        seen.clear();
+        snap.grid.for_each_within(p, radius, |j, d| {
+            if j == i {
+                return;
+            }
+            let q = w.states[j].position();
+            if per.rear_occlusion && d > per.behind_radius && (q - p).dot(&heading) < 0.0 {
+                return;
+            }
+            if check_sight && !w.map.line_of_sight(p, q) {
+                return;
+            }
+            seen.push((d, j));
+        });
+        if seen.len() >= limit || radius >= per.range {
+            break;
         }
-        let q = w.states[j].position();
-        if per.rear_occlusion && d > per.behind_radius && (q - p).dot(&heading) < 0.0 {
-            return;
-        }
-        if check_sight && !w.map.line_of_sight(p, q) {
-            return;
-        }
-        seen.push((d, j));
-    });
+        radius = (2.0 * radius).min(per.range);
+    }
     // Ids are unique, so this order is total and an unstable sort gives the stable result.
     let nearest = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
     if limit < seen.len() {
@@ -705,10 +743,15 @@ fn observe_into(
     out.extend(seen.iter().map(|&(_, j)| ObservedAgent {
         id: w.agents[j].id,
         state: w.states[j],
+        velocity: snap.velocities[j],
         radius: w.agents[j].radius,
         goal_estimate: w.agents[j].goal,
         is_static: w.status[j] != AgentStatus::Active,
     }));
+    match seen.get(limit.wrapping_sub(1)) {
+        Some(&(d, _)) if limit != usize::MAX => 1.25 * d,
+        _ => f64::NAN,
+    }
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {

@@ -63,12 +63,21 @@ impl SpatialGrid {
         // A huge (or non-finite) radius would mean scanning a huge range of empty cells:
         // scan all points instead. i128 keeps the span exact for any cell keys.
         let span = (x1 as i128 - x0 as i128 + 1).saturating_mul(y1 as i128 - y0 as i128 + 1);
-        if !radius.is_finite() || span > self.entries.len() as i128 * 4 + 16 {
-            for &(_, _, i) in &self.entries {
-                let d = (self.points[i] - center).norm();
+        // The square root only for points that can pass: a squared distance above this
+        // cannot have a distance <= radius (the margin is far above rounding).
+        let reject = radius * radius * (1.0 + 1e-12);
+        let mut visit = |i: usize| {
+            let d2 = (self.points[i] - center).norm_squared();
+            if d2 <= reject {
+                let d = d2.sqrt(); // = norm(), which is the root of norm_squared()
                 if d <= radius {
                     f(i, d);
                 }
+            }
+        };
+        if !radius.is_finite() || span > self.entries.len() as i128 * 4 + 16 {
+            for &(_, _, i) in &self.entries {
+                visit(i);
             }
             return;
         }
@@ -85,10 +94,7 @@ impl SpatialGrid {
                 if ey > y1 {
                     break;
                 }
-                let d = (self.points[i] - center).norm();
-                if d <= radius {
-                    f(i, d);
-                }
+                visit(i);
             }
         }
     }

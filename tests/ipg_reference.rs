@@ -63,3 +63,42 @@ fn reference_game_reaches_the_reference_cost() {
         }
     }
 }
+
+/// Newton steps near the optimum (the default `newton_switch`) reach the same optimum as
+/// Gauss-Newton iLQR alone, in far fewer iterations: the added curvature is exact.
+#[test]
+fn newton_steps_reach_the_same_optimum_in_fewer_iterations() {
+    let r = reference::parse(&reference_file()).unwrap();
+    let expected = r.result.unwrap();
+    let g = &r.game;
+    let x0 = g.x0();
+    let run = |settings: &Settings| {
+        let mut ws = Workspace::new(4 * g.n(), 2 * g.n(), r.horizon);
+        let report = solve(g, g, &x0, settings, &mut ws);
+        println!("{report:?}");
+        assert_eq!(report.status, Status::Converged, "{report:?}");
+        (report, ws.us)
+    };
+    let (newton, us_newton) = run(&Settings::default());
+    let (gauss_newton, us_gn) = run(&Settings {
+        newton_switch: 0.0,
+        ..Settings::default()
+    });
+    for rep in [&newton, &gauss_newton] {
+        assert!(
+            (rep.cost - expected.cost).abs() < 1e-8 * expected.cost,
+            "{} vs reference {}",
+            rep.cost,
+            expected.cost
+        );
+    }
+    assert!(newton.cost <= expected.cost, "{newton:?}");
+    assert!(newton.iterations <= 10, "{newton:?}");
+    assert!(
+        gauss_newton.iterations >= 2 * newton.iterations,
+        "{gauss_newton:?} vs {newton:?}"
+    );
+    for (a, b) in us_newton.iter().zip(&us_gn) {
+        assert!((a - b).abs() < 1e-4, "controls {a} vs {b}");
+    }
+}

@@ -42,6 +42,21 @@ pub trait Dynamics {
     ) -> bool {
         false
     }
+    /// Adds `sum_k w[k] * d2 f_k / dz2` (each next-state component's second derivatives
+    /// over `z = (x, u)`, weighted by the value gradient `w` at the next step) into the
+    /// `nx x nx`, `nu x nx` and `nu x nu` blocks. Only Newton iterations call it (see
+    /// [`Settings::newton_switch`]); the default adds nothing, which keeps them
+    /// Gauss-Newton in the dynamics.
+    fn add_weighted_hessians(
+        &self,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        _hxx: &mut DMatrix<f64>,
+        _hux: &mut DMatrix<f64>,
+        _huu: &mut DMatrix<f64>,
+    ) {
+    }
 }
 
 /// Derivatives of a stage cost at one `(x, u)`; buffers arrive zeroed.
@@ -65,6 +80,13 @@ pub trait Cost {
     fn terminal(&self, x: &[f64]) -> f64;
     /// Adds the terminal gradient and PSD Hessian into `vx`, `vxx` (zeroed).
     fn terminal_derivatives(&self, x: &[f64], vx: &mut DVector<f64>, vxx: &mut DMatrix<f64>);
+    /// Adds to `d.lxx`, `d.luu`, `d.lux` what [`Cost::stage_derivatives`] left out to keep
+    /// them positive semidefinite, so that the sum is the exact Hessian. Only Newton
+    /// iterations call it (see [`Settings::newton_switch`]). Default: nothing (the PSD
+    /// Hessians were exact).
+    fn stage_curvature(&self, _t: usize, _x: &[f64], _u: &[f64], _d: &mut StageDerivatives) {}
+    /// [`Cost::stage_curvature`] for the terminal cost. Default: nothing.
+    fn terminal_curvature(&self, _x: &[f64], _vxx: &mut DMatrix<f64>) {}
     /// True when every stage and terminal cost is `>= 0`. The line search then stops a
     /// trial rollout as soon as its partial sum reaches the current cost (such a trial
     /// is rejected anyway: the partial sums only grow), without changing any result.
@@ -90,6 +112,14 @@ pub struct Settings {
     pub initial_regularization: f64,
     /// Give up when the regularisation exceeds this. Default 1e8.
     pub max_regularization: f64,
+    /// Newton steps near a minimum: once an accepted full step (alpha = 1) lowers the
+    /// cost by less than this fraction, the next backward pass also takes the curvature
+    /// that the positive semidefinite (Gauss-Newton) model leaves out
+    /// ([`Cost::stage_curvature`], [`Dynamics::add_weighted_hessians`]), so that the
+    /// linear convergence of iLQR becomes quadratic (DDP). When that `Q_uu` is not
+    /// positive definite, the iteration falls back to the Gauss-Newton model; any step
+    /// shorter than alpha = 1 returns to it too. 0 = Gauss-Newton only. Default 1e-2.
+    pub newton_switch: f64,
 }
 
 impl Default for Settings {
@@ -101,6 +131,7 @@ impl Default for Settings {
             line_search_halvings: 14,
             initial_regularization: 1e-6,
             max_regularization: 1e8,
+            newton_switch: 1e-2,
         }
     }
 }
@@ -115,6 +146,7 @@ impl Settings {
             ("gradient_tolerance", self.gradient_tolerance),
             ("relative_tolerance", self.relative_tolerance),
             ("initial_regularization", self.initial_regularization),
+            ("newton_switch", self.newton_switch),
         ] {
             if !(v >= 0.0) || !v.is_finite() {
                 return Err((name, format!("must be finite and >= 0 (got {v})")));
@@ -308,6 +340,8 @@ pub struct Solve {
     mu: f64,
     iter: usize,
     early_exit: bool,
+    /// The next backward pass takes the exact curvature (see [`Settings::newton_switch`]).
+    newton: bool,
     done: bool,
     report: Report,
 }
@@ -328,6 +362,7 @@ impl Solve {
             mu: settings.initial_regularization,
             iter: 0,
             early_exit: cost.nonnegative(),
+            newton: false,
             done: false,
             report: Report {
                 status: Status::MaxIterations,
@@ -394,10 +429,13 @@ impl Solve {
         let iter = self.iter;
         self.iter += 1;
         let report = &mut self.report;
-        // Backward pass (repeated with more regularisation if Q_uu is not positive definite).
+        // Backward pass (repeated with more regularisation if Q_uu is not positive definite;
+        // a Newton pass first falls back to the Gauss-Newton model).
+        let mut newton = std::mem::take(&mut self.newton);
         let grad = loop {
-            match backward(dynamics, cost, ws, self.mu) {
+            match backward(dynamics, cost, ws, self.mu, newton) {
                 Some(r) => break r,
+                None if newton => newton = false,
                 None => {
                     self.mu = (self.mu * 10.0).max(1e-6);
                     if self.mu > settings.max_regularization {
@@ -441,6 +479,7 @@ impl Solve {
                 report.cost = jn;
                 report.iterations = iter + 1;
                 self.mu = (self.mu / 10.0).max(settings.initial_regularization);
+                self.newton = alpha == 1.0 && rel < settings.newton_switch;
                 if rel < settings.relative_tolerance {
                     report.status = Status::Stalled;
                     self.done = true;
@@ -490,23 +529,30 @@ fn backward<D: Dynamics, C: Cost>(
     cost: &C,
     ws: &mut Workspace,
     mu: f64,
+    newton: bool,
 ) -> Option<f64> {
     // Compile-time sizes for the games' common shapes (1-4 unicycles) let the compiler
     // keep columns in registers; other sizes take the general path (same bits).
     match (ws.nx, ws.nu) {
-        (4, 2) => backward_fixed::<4, 2, D, C>(dynamics, cost, ws, mu),
-        (8, 4) => backward_fixed::<8, 4, D, C>(dynamics, cost, ws, mu),
-        (12, 6) => backward_fixed::<12, 6, D, C>(dynamics, cost, ws, mu),
-        (16, 8) => backward_fixed::<16, 8, D, C>(dynamics, cost, ws, mu),
-        _ => backward_general(dynamics, cost, ws, mu),
+        (4, 2) => backward_fixed::<4, 2, D, C>(dynamics, cost, ws, mu, newton),
+        (8, 4) => backward_fixed::<8, 4, D, C>(dynamics, cost, ws, mu, newton),
+        (12, 6) => backward_fixed::<12, 6, D, C>(dynamics, cost, ws, mu, newton),
+        (16, 8) => backward_fixed::<16, 8, D, C>(dynamics, cost, ws, mu, newton),
+        _ => backward_general(dynamics, cost, ws, mu, newton),
     }
 }
 
 /// The start of every backward step at `t`: Jacobians (as nonzero lists), stage
-/// derivatives, the costate `lam_t` of the exact gradient, and `Q_x`, `Q_u`. Returns
-/// `|dJ/du_t|^2`.
+/// derivatives (with the exact curvature for a Newton pass), the costate `lam_t` of the
+/// exact gradient, and `Q_x`, `Q_u`. Returns `|dJ/du_t|^2`.
 #[inline(always)]
-fn expand_step<D: Dynamics, C: Cost>(dynamics: &D, cost: &C, ws: &mut Workspace, t: usize) -> f64 {
+fn expand_step<D: Dynamics, C: Cost>(
+    dynamics: &D,
+    cost: &C,
+    ws: &mut Workspace,
+    t: usize,
+    newton: bool,
+) -> f64 {
     let (nx, nu) = (ws.nx, ws.nu);
     let x = &ws.xs[t * nx..(t + 1) * nx];
     let u = &ws.us[t * nu..(t + 1) * nu];
@@ -526,6 +572,11 @@ fn expand_step<D: Dynamics, C: Cost>(dynamics: &D, cost: &C, ws: &mut Workspace,
     d.luu.as_mut_slice().fill(0.0);
     d.lux.as_mut_slice().fill(0.0);
     cost.stage_derivatives(t, x, u, d);
+    if newton {
+        // ws.vx is still V_x at t + 1: the weights of the dynamics' curvature.
+        cost.stage_curvature(t, x, u, d);
+        dynamics.add_weighted_hessians(x, u, ws.vx.as_slice(), &mut d.lxx, &mut d.lux, &mut d.luu);
+    }
 
     // Costate of the exact gradient: lam_t = lx + fx' lam_{t+1}; g_t = lu + fu' lam_{t+1}.
     std::mem::swap(&mut ws.lam, &mut ws.lam_next);
@@ -555,11 +606,15 @@ fn expand_step<D: Dynamics, C: Cost>(dynamics: &D, cost: &C, ws: &mut Workspace,
 }
 
 /// Starts the backward pass: `V_x`, `V_xx` and the costate from the terminal cost.
-fn terminal_value<C: Cost>(cost: &C, ws: &mut Workspace) {
+fn terminal_value<C: Cost>(cost: &C, ws: &mut Workspace, newton: bool) {
     let nx = ws.nx;
     ws.vx.as_mut_slice().fill(0.0);
     ws.vxx.as_mut_slice().fill(0.0);
-    cost.terminal_derivatives(&ws.xs[ws.horizon * nx..], &mut ws.vx, &mut ws.vxx);
+    let x = &ws.xs[ws.horizon * nx..];
+    cost.terminal_derivatives(x, &mut ws.vx, &mut ws.vxx);
+    if newton {
+        cost.terminal_curvature(x, &mut ws.vxx);
+    }
     ws.lam.as_mut_slice().copy_from_slice(ws.vx.as_slice());
 }
 
@@ -569,13 +624,14 @@ fn backward_general<D: Dynamics, C: Cost>(
     cost: &C,
     ws: &mut Workspace,
     mu: f64,
+    newton: bool,
 ) -> Option<f64> {
     let (nx, nu) = (ws.nx, ws.nu);
     let horizon = ws.horizon;
-    terminal_value(cost, ws);
+    terminal_value(cost, ws, newton);
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
-        grad2 += expand_step(dynamics, cost, ws, t);
+        grad2 += expand_step(dynamics, cost, ws, t, newton);
         let d = &ws.d;
         // VF = Vxx fx and VG = Vxx fu, column by column (Vxx symmetric: column r = row r);
         // then VF' = fx' Vxx, whose columns build Qxx = fx' Vxx fx and Qux' = fx' Vxx fu.
@@ -752,12 +808,13 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
     cost: &C,
     ws: &mut Workspace,
     mu: f64,
+    newton: bool,
 ) -> Option<f64> {
     let horizon = ws.horizon;
-    terminal_value(cost, ws);
+    terminal_value(cost, ws, newton);
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
-        grad2 += expand_step(dynamics, cost, ws, t);
+        grad2 += expand_step(dynamics, cost, ws, t, newton);
         let d = &ws.d;
         // VF = Vxx fx, VG = Vxx fu (Vxx symmetric: column r = row r), VF' = fx' Vxx;
         // Qxx = lxx + fx' Vxx fx and Qux' = lux' + fx' Vxx fu from VF' columns.
@@ -1165,8 +1222,9 @@ mod tests {
             general.xs.copy_from_slice(&ws.xs);
             general.us.copy_from_slice(&ws.us);
             let mu = 1e-3;
-            let g1 = backward(&p, &p, &mut ws, mu).unwrap();
-            let g2 = backward_general(&p, &p, &mut general, mu).unwrap();
+            let newton = nx == 8; // no curvature in an LQ problem: the same either way
+            let g1 = backward(&p, &p, &mut ws, mu, newton).unwrap();
+            let g2 = backward_general(&p, &p, &mut general, mu, newton).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(g1.to_bits(), g2.to_bits(), "gradient norm, {nx}x{nu}");
             assert_eq!(bits(&ws.gains_k), bits(&general.gains_k), "k, {nx}x{nu}");

@@ -208,6 +208,66 @@ impl ObstacleShape {
     }
 }
 
+impl ObstacleShape {
+    /// The signed distance's Hessian at `p` as `[h_xx, h_xy, h_yy]`: `(I - g g') / r` where
+    /// the nearest feature is a point (a circle's centre, a box corner, a polygon vertex)
+    /// at distance `r`, zero where it is straight (a side, inside a polygon or box).
+    pub fn signed_distance_hessian(&self, p: Vec2) -> [f64; 3] {
+        let round = |r: f64, g: Vec2| {
+            if r > 0.0 {
+                [(1.0 - g.x * g.x) / r, -g.x * g.y / r, (1.0 - g.y * g.y) / r]
+            } else {
+                [0.0; 3]
+            }
+        };
+        match self {
+            ObstacleShape::Circle { center, .. } => {
+                let (_, g) = self.signed_distance(p);
+                round((p - center).norm(), g)
+            }
+            ObstacleShape::Box {
+                center,
+                half,
+                cos,
+                sin,
+            } => {
+                let l = box_frame(p, *center, *cos, *sin);
+                if l.x.abs() > half.x && l.y.abs() > half.y {
+                    let (sd, g) = self.signed_distance(p);
+                    round(sd, g)
+                } else {
+                    [0.0; 3]
+                }
+            }
+            ObstacleShape::Polygon { vertices, normals } => {
+                if (0..vertices.len()).all(|k| normals[k].dot(&(p - vertices[k])) <= 0.0) {
+                    return [0.0; 3];
+                }
+                // The nearest edge point, as in signed_distance; round only at a vertex.
+                let n = vertices.len();
+                let mut best = (f64::INFINITY, [0.0; 3]);
+                for k in 0..n {
+                    let (a, b) = (vertices[k], vertices[(k + 1) % n]);
+                    let e = b - a;
+                    let t = (p - a).dot(&e) / e.norm_squared();
+                    let tc = t.clamp(0.0, 1.0);
+                    let d = p - (a + e * tc);
+                    let dn = d.norm();
+                    if dn < best.0 {
+                        let h = if t == tc || dn == 0.0 {
+                            [0.0; 3]
+                        } else {
+                            round(dn, d / dn)
+                        };
+                        best = (dn, h);
+                    }
+                }
+                best.1
+            }
+        }
+    }
+}
+
 /// `p` in the frame of a box centred at `center`, rotated by the angle of `cos`, `sin`.
 #[inline(always)]
 fn box_frame(p: Vec2, center: Vec2, cos: f64, sin: f64) -> Vec2 {
@@ -420,6 +480,29 @@ impl Dynamics for Game {
         self.jacobian_entries(x, |r, c, v| fx[(r, c)] = v, |r, c, v| fu[(r, c)] = v);
     }
 
+    /// Each unicycle's `px' = px + dt v cos(th)`, `py' = py + dt v sin(th)` curve in
+    /// `(th, v)`; the rest of the dynamics is linear.
+    fn add_weighted_hessians(
+        &self,
+        x: &[f64],
+        _u: &[f64],
+        w: &[f64],
+        hxx: &mut DMatrix<f64>,
+        _hux: &mut DMatrix<f64>,
+        _huu: &mut DMatrix<f64>,
+    ) {
+        let dt = self.dt;
+        for o in (0..x.len()).step_by(4) {
+            let (th, v) = (x[o + 2], x[o + 3]);
+            let (s, c) = th.sin_cos();
+            let (wx, wy) = (w[o] * dt, w[o + 1] * dt);
+            hxx[(o + 2, o + 2)] -= v * (wx * c + wy * s);
+            let cross = wy * c - wx * s;
+            hxx[(o + 2, o + 3)] += cross;
+            hxx[(o + 3, o + 2)] += cross;
+        }
+    }
+
     fn jacobian_nonzeros(
         &self,
         x: &[f64],
@@ -622,6 +705,49 @@ impl Cost for Game {
                     2.0 * dw * n.x * n.y,
                     2.0 * dw * n.y * n.y,
                 ];
+                for (a, b, sgn) in [(oi, oi, 1.0), (oj, oj, 1.0), (oi, oj, -1.0), (oj, oi, -1.0)] {
+                    d.lxx[(a, b)] += sgn * h[0];
+                    d.lxx[(a, b + 1)] += sgn * h[1];
+                    d.lxx[(a + 1, b)] += sgn * h[1];
+                    d.lxx[(a + 1, b + 1)] += sgn * h[2];
+                }
+            }
+        }
+    }
+
+    /// The curvature `stage_derivatives` clips: a pair inside `d_safe` has the tangential
+    /// eigenvalue `2 D (d - d_safe) / d < 0`; an obstacle penalty has
+    /// `2 W (sd - clearance)` times the signed distance's own curvature (round parts only).
+    fn stage_curvature(&self, _t: usize, x: &[f64], _u: &[f64], d: &mut StageDerivatives) {
+        for o in (0..x.len()).step_by(4) {
+            let p = Vec2::new(x[o], x[o + 1]);
+            for ob in &self.obstacles {
+                if ob.shape.clear_of(p, ob.clearance) {
+                    continue;
+                }
+                let (sd, _) = ob.shape.signed_distance(p);
+                if sd < ob.clearance {
+                    let f = 2.0 * ob.weight * (sd - ob.clearance);
+                    let h = ob.shape.signed_distance_hessian(p);
+                    d.lxx[(o, o)] += f * h[0];
+                    d.lxx[(o, o + 1)] += f * h[1];
+                    d.lxx[(o + 1, o)] += f * h[1];
+                    d.lxx[(o + 1, o + 1)] += f * h[2];
+                }
+            }
+        }
+        let (dw, ds) = (self.pair_weight, self.safety_distance);
+        for i in 0..self.n() {
+            for j in i + 1..self.n() {
+                let (oi, oj) = (4 * i, 4 * j);
+                let r = Vec2::new(x[oi] - x[oj], x[oi + 1] - x[oj + 1]);
+                let dist = r.norm();
+                if dist >= ds || dist == 0.0 {
+                    continue;
+                }
+                let n = r / dist;
+                let f = 2.0 * dw * (dist - ds) / dist;
+                let h = [f * (1.0 - n.x * n.x), -f * n.x * n.y, f * (1.0 - n.y * n.y)];
                 for (a, b, sgn) in [(oi, oi, 1.0), (oj, oj, 1.0), (oi, oj, -1.0), (oj, oi, -1.0)] {
                     d.lxx[(a, b)] += sgn * h[0];
                     d.lxx[(a, b + 1)] += sgn * h[1];
@@ -860,6 +986,157 @@ mod tests {
             full.clone().symmetric_eigen().eigenvalues.min() > -1e-9,
             "{name}: PSD"
         );
+    }
+
+    /// The PSD Hessians plus `stage_curvature` equal the unclipped central-difference
+    /// Hessian: the exact Hessian of Newton steps.
+    fn check_exact(name: &str, g: &Game) {
+        let mut d = analytic(g);
+        g.stage_curvature(0, &X, &U, &mut d);
+        let (_, hess) = numeric(g);
+        let err = (&d.lxx - hess.view((0, 0), (12, 12))).abs().max();
+        assert!(err < 1e-3, "{name}: exact lxx differs by {err}");
+        let err = (&d.luu - hess.view((12, 12), (6, 6))).abs().max();
+        assert!(err < 1e-3, "{name}: exact luu differs by {err}");
+        let err = (&d.lux - hess.view((12, 0), (6, 12))).abs().max();
+        assert!(err < 1e-3, "{name}: exact lux differs by {err}");
+    }
+
+    #[test]
+    fn curvature_completes_the_exact_hessian_of_every_term() {
+        let mut g = base();
+        g.pair_weight = 40.0;
+        g.reverse_weight = 10.0;
+        g.bounds_weight = 10.0;
+        // All three pairs inside d_safe, each with a negative tangential eigenvalue.
+        check_exact("pairs", &g);
+        let mut rounded_cases = 0;
+        for s in [
+            Shape::Circle {
+                center: [0.6, 0.0],
+                radius: 0.3,
+            },
+            // Agent 0 (origin) in a corner region of this rotated box, agent 1 beside it.
+            Shape::Rectangle {
+                center: [0.4, -0.3],
+                size: [0.5, 0.3],
+                angle: 0.7,
+            },
+            Shape::Rectangle {
+                center: [0.1, 0.05],
+                size: [0.6, 0.5],
+                angle: 0.3,
+            },
+            Shape::Polygon {
+                vertices: vec![[0.3, -0.2], [0.9, 0.1], [0.4, 0.6]],
+            },
+            Shape::Polygon {
+                vertices: vec![[-0.3, -0.3], [0.4, -0.2], [0.2, 0.4], [-0.2, 0.3]],
+            },
+        ] {
+            let mut g = base();
+            g.obstacles.push(ObstacleTerm {
+                shape: ObstacleShape::from_shape(&s),
+                weight: 40.0,
+                clearance: 0.5,
+            });
+            // Somewhere the curvature is not zero, so the check is not of a no-op.
+            let rounded = (0..3).any(|i| {
+                let p = Vec2::new(X[4 * i], X[4 * i + 1]);
+                g.obstacles[0].shape.signed_distance(p).0 < 0.5
+                    && g.obstacles[0].shape.signed_distance_hessian(p) != [0.0; 3]
+            });
+            check_exact(&format!("{s:?}"), &g);
+            rounded_cases += usize::from(rounded);
+        }
+        assert!(
+            rounded_cases >= 2,
+            "round parts penalised in {rounded_cases} cases"
+        );
+    }
+
+    /// Corner, vertex and circle curvature equal central differences of the signed
+    /// distance's gradient; sides and interiors are straight.
+    #[test]
+    fn signed_distance_hessian_equals_differences_of_the_gradient() {
+        let mut rounded = 0;
+        for s in map_shapes() {
+            let shape = ObstacleShape::from_shape(&s);
+            for k in 0..400 {
+                let f = k as f64;
+                let p = Vec2::new(
+                    0.5 + 2.5 * (0.37 * f).sin(),
+                    0.5 + 2.5 * (0.23 * f + 1.0).cos(),
+                );
+                let h = 1e-6;
+                let g = |q: Vec2| shape.signed_distance(q).1;
+                let dx = (g(p + Vec2::new(h, 0.0)) - g(p - Vec2::new(h, 0.0))) / (2.0 * h);
+                let dy = (g(p + Vec2::new(0.0, h)) - g(p - Vec2::new(0.0, h))) / (2.0 * h);
+                // Skip points within 1e-4 of a feature boundary (the differences straddle it).
+                let near_kink = (g(p + Vec2::new(1e-4, 1e-4)) - g(p)).norm() > 1e-2
+                    || (g(p - Vec2::new(1e-4, 1e-4)) - g(p)).norm() > 1e-2;
+                if near_kink {
+                    continue;
+                }
+                let a = shape.signed_distance_hessian(p);
+                if a != [0.0; 3] {
+                    rounded += 1;
+                }
+                for (an, fd) in [(a[0], dx.x), (a[1], dx.y), (a[1], dy.x), (a[2], dy.y)] {
+                    assert!((an - fd).abs() < 1e-5, "{s:?} at {p}: {a:?} vs {dx} {dy}");
+                }
+            }
+        }
+        assert!(rounded > 100, "round parts visited {rounded} times");
+    }
+
+    #[test]
+    fn weighted_dynamics_hessians_equal_central_differences() {
+        use crate::ilqr::Dynamics;
+        let g = base();
+        let x: Vec<f64> = X.to_vec();
+        let u: Vec<f64> = U.to_vec();
+        let (nx, nu) = (g.state_dim(), g.control_dim());
+        let w: Vec<f64> = (0..nx).map(|k| 0.7 * k as f64 - 3.0).collect();
+        let (mut hxx, mut hux, mut huu) = (
+            DMatrix::zeros(nx, nx),
+            DMatrix::zeros(nu, nx),
+            DMatrix::zeros(nu, nu),
+        );
+        g.add_weighted_hessians(&x, &u, &w, &mut hxx, &mut hux, &mut huu);
+        let wf = |z: &[f64]| {
+            let mut n = vec![0.0; nx];
+            g.step(&z[..nx], &z[nx..], &mut n);
+            n.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>()
+        };
+        let z0: Vec<f64> = x.iter().chain(&u).copied().collect();
+        let h = 1e-4;
+        let mut curved = 0;
+        for i in 0..nx + nu {
+            for j in 0..nx + nu {
+                let mut z = [z0.clone(), z0.clone(), z0.clone(), z0.clone()];
+                z[0][i] += h;
+                z[0][j] += h;
+                z[1][i] += h;
+                z[1][j] -= h;
+                z[2][i] -= h;
+                z[2][j] += h;
+                z[3][i] -= h;
+                z[3][j] -= h;
+                let fd = (wf(&z[0]) - wf(&z[1]) - wf(&z[2]) + wf(&z[3])) / (4.0 * h * h);
+                let an = match (i < nx, j < nx) {
+                    (true, true) => hxx[(i, j)],
+                    (false, true) => hux[(i - nx, j)],
+                    (true, false) => hux[(j - nx, i)],
+                    (false, false) => huu[(i - nx, j - nx)],
+                };
+                assert!((an - fd).abs() < 1e-5, "({i}, {j}): {an} vs {fd}");
+                if an != 0.0 {
+                    curved += 1;
+                }
+            }
+        }
+        assert_eq!(curved, 3 * g.n(), "(th, th), (th, v), (v, th) per agent");
     }
 
     #[test]

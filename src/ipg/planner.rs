@@ -1480,14 +1480,17 @@ mod tests {
 
     /// `solve_merging` of the head-on game from [`inits`] with no merging and this stall
     /// tolerance: the reports, which were dropped, and the workspaces.
-    fn solve_all(stall: f64) -> (Vec<ilqr::Report>, Vec<bool>, Vec<Workspace>) {
+    fn solve_all(
+        stall: f64,
+        settings: &Settings,
+    ) -> (Vec<ilqr::Report>, Vec<bool>, Vec<Workspace>) {
         let game = head_on();
         let inits = inits(NU, T_LEN);
         let mut wss: Vec<Workspace> = (0..inits.len())
             .map(|_| Workspace::new(NX, NU, T_LEN))
             .collect();
         let (reports, dropped) =
-            solve_merging(&game, &game.x0(), &d_solver(), &inits, &mut wss, 0.0, stall);
+            solve_merging(&game, &game.x0(), settings, &inits, &mut wss, 0.0, stall);
         (reports, dropped, wss)
     }
 
@@ -1498,7 +1501,7 @@ mod tests {
         let x0 = game.x0();
         let settings = d_solver();
         let inits = inits(nu, t_len);
-        let (reports, dropped, wss) = solve_all(0.0);
+        let (reports, dropped, wss) = solve_all(0.0, &settings);
         assert!(dropped.iter().all(|d| !d));
         for (k, (_, u0)) in inits.iter().enumerate() {
             let mut ws = Workspace::new(nx, nu, t_len);
@@ -1518,8 +1521,14 @@ mod tests {
             .iter()
             .map(|(_, u)| ilqr::rollout(&game, &game, &x0, u, &mut vec![0.0; (T_LEN + 1) * NX]))
             .collect();
-        let (full, _, _) = solve_all(0.0);
-        let (stalled, _, _) = solve_all(d_stall());
+        // Gauss-Newton only: its linear convergence is what the stall rule cuts short (with
+        // Newton steps, this game converges before the rule could act).
+        let settings = Settings {
+            newton_switch: 0.0,
+            ..d_solver()
+        };
+        let (full, _, _) = solve_all(0.0, &settings);
+        let (stalled, _, _) = solve_all(d_stall(), &settings);
         let its = |r: &[ilqr::Report]| r.iter().map(|r| r.iterations).sum::<usize>();
         assert!(
             its(&stalled) < its(&full),

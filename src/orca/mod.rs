@@ -392,7 +392,7 @@ impl Planner for Orca {
             let (list, velocity) = if o.is_static {
                 (&mut self.statics, Vec2::zeros())
             } else {
-                (&mut self.neighbours, o.state.velocity())
+                (&mut self.neighbours, o.velocity)
             };
             list.push(Body {
                 position: o.state.position(),

@@ -14,6 +14,7 @@ pub use external::{External, ExternalConfig, WhenUnset};
 
 use crate::agent::{AgentId, Goal};
 use crate::dynamics::{Control, Dynamics, Limits, State};
+use crate::geometry::Vec2;
 use crate::map::Map;
 use std::sync::Arc;
 
@@ -32,8 +33,10 @@ pub struct EgoView {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObservedAgent {
     pub id: AgentId,
-    /// Its current state; [`State::velocity`] gives its velocity.
+    /// Its current state.
     pub state: State,
+    /// Its velocity (m/s): `state.velocity()`, computed once per step for all observers.
+    pub velocity: Vec2,
     pub radius: f64,
     /// The ego's estimate of its goal (the true goal, as the paper assumes).
     pub goal_estimate: Goal,

@@ -327,7 +327,7 @@ impl Planner for PluginPlanner {
         let vel = e.state.velocity();
         self.others.clear();
         self.others.extend(obs.others.iter().map(|a| {
-            let v = a.state.velocity();
+            let v = a.velocity;
             sdk::ObservedAgent {
                 id: a.id.0 as u64,
                 state: c_state(&a.state),
