@@ -268,6 +268,9 @@ pub struct Simulation {
     /// Per agent, the radius its last k-nearest search needed (m; NaN before the first):
     /// where the next search starts. Only speed depends on it, never a result.
     search_radius: Vec<f64>,
+    /// Every agent's position (present or not; queries filter), built by the collision
+    /// check after each move: positions do not change again before the next step reads it.
+    grid: SpatialGrid,
     metrics: Vec<AgentMetrics>,
     events: Vec<Event>,
     contacts: BTreeSet<(usize, Contact)>,
@@ -309,6 +312,7 @@ impl Simulation {
             planners,
             last_plans: vec![None; n],
             search_radius: vec![f64::NAN; n],
+            grid: SpatialGrid::build(std::iter::empty(), 1.0),
             metrics: vec![AgentMetrics::new(); n],
             events: Vec::new(),
             contacts: BTreeSet::new(),
@@ -381,26 +385,27 @@ impl Simulation {
         Ok(observe(&self.world, &snap, id.0))
     }
 
-    /// The step's perception index: a grid of the present agents and their velocities.
-    fn snapshot(&self) -> Snapshot {
+    /// The step's perception index: the grid of the last collision check and every
+    /// agent's velocity.
+    fn snapshot(&self) -> Snapshot<'_> {
+        Snapshot::new(&self.world, &self.grid)
+    }
+
+    /// A grid of every agent's current position, with cells a quarter of the longest
+    /// perception range: a k-nearest search in a crowd then looks at a few small cells, a
+    /// full-range one at 9 x 9 cells, a collision check at a few.
+    fn build_grid(&self) -> SpatialGrid {
         let w = &self.world;
-        // A quarter of the longest range: a k-nearest search in a crowd then looks at a
-        // few small cells, and a full-range one at 9 x 9 cells.
         let cell = 0.25
             * w.agents
                 .iter()
                 .map(|a| a.perception.range)
                 .fold(0.0f64, f64::max)
                 .clamp(4.0, 200.0);
-        Snapshot {
-            grid: SpatialGrid::build(
-                (0..w.agents.len())
-                    .filter(|&i| w.status[i].is_present())
-                    .map(|i| (i, w.states[i].position())),
-                cell,
-            ),
-            velocities: w.states.iter().map(State::velocity).collect(),
-        }
+        SpatialGrid::build(
+            w.states.iter().enumerate().map(|(i, s)| (i, s.position())),
+            cell,
+        )
     }
 
     /// Advances one step. Returns false (and does nothing) once the episode has ended.
@@ -410,7 +415,7 @@ impl Simulation {
         }
         let dt = self.settings.dt;
         let step = self.world.step;
-        let snap = self.snapshot();
+        let snap = Snapshot::new(&self.world, &self.grid);
 
         // Phase 1: every active agent decides from the same snapshot.
         let world = &self.world;
@@ -551,12 +556,8 @@ impl Simulation {
         let step = w.step;
         let n = w.agents.len();
         let max_r = w.agents.iter().map(|a| a.radius).fold(0.0f64, f64::max);
-        let grid = SpatialGrid::build(
-            (0..n)
-                .filter(|&i| w.status[i].is_present())
-                .map(|i| (i, w.states[i].position())),
-            (2.0 * max_r + CLEARANCE_SEARCH).max(1.0),
-        );
+        self.grid = self.build_grid();
+        let grid = &self.grid;
         let mut contacts = BTreeSet::new();
         let mut new_events = Vec::new();
         for i in 0..n {
@@ -573,7 +574,7 @@ impl Simulation {
                 0.0
             };
             grid.for_each_within(pi, ri + max_r + reach.max(0.0), |j, d| {
-                if j == i {
+                if j == i || !w.status[j].is_present() {
                     return;
                 }
                 let gap = d - ri - w.agents[j].radius;
@@ -609,6 +610,8 @@ impl Simulation {
                 new_events.push((i, Contact::Boundary, pi));
             }
         }
+        // In agent and contact order, whatever order the grid visited them in.
+        new_events.sort_by_key(|e| (e.0, e.1));
         new_events.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
         let mut collided = false;
         for (i, c, pos) in new_events {
@@ -665,10 +668,19 @@ impl Simulation {
 }
 
 /// One step's perception index, built once from the snapshot all agents decide from.
-struct Snapshot {
-    grid: SpatialGrid,
+struct Snapshot<'a> {
+    grid: &'a SpatialGrid,
     /// `states[i].velocity()` for every agent (one sine and cosine each per step).
     velocities: Vec<Vec2>,
+}
+
+impl<'a> Snapshot<'a> {
+    fn new(w: &World, grid: &'a SpatialGrid) -> Self {
+        Snapshot {
+            grid,
+            velocities: w.states.iter().map(State::velocity).collect(),
+        }
+    }
 }
 
 /// The agents `i` sees, nearest first: within range, not behind an obstacle,
@@ -714,7 +726,7 @@ fn observe_into(
     loop {
         seen.clear();
         snap.grid.for_each_within(p, radius, |j, d| {
-            if j == i {
+            if j == i || !w.status[j].is_present() {
                 return;
             }
             let q = w.states[j].position();

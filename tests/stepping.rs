@@ -349,3 +349,87 @@ fn user_planner_types_are_registered_and_validated() {
     assert_eq!(err.path, "agents[0].planner.mode");
     assert!(err.line.is_some(), "{err}");
 }
+
+/// Records what it observes; drives in circles of different radii so the crowd mixes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RecorderConfig {
+    k: usize,
+    turn: f64,
+}
+
+struct Recorder {
+    k: usize,
+    turn: f64,
+}
+
+type Seen = Vec<(u64, AgentId, Vec<(AgentId, [u64; 2])>)>;
+static SEEN: std::sync::Mutex<Seen> = std::sync::Mutex::new(Vec::new());
+
+#[typetag::serde(name = "test_recorder")]
+impl PlannerConfig for RecorderConfig {
+    fn build(&self, _: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
+        Ok(Box::new(Recorder {
+            k: self.k,
+            turn: self.turn,
+        }))
+    }
+}
+
+impl Planner for Recorder {
+    fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
+        let seen = obs
+            .others
+            .iter()
+            .map(|o| (o.id, [o.velocity.x.to_bits(), o.velocity.y.to_bits()]))
+            .collect();
+        SEEN.lock().unwrap().push((obs.step, obs.ego.id, seen));
+        let a = if obs.ego.state.v < 0.8 { 0.5 } else { 0.0 };
+        Ok(Plan::control(Control::Unicycle { a, w: self.turn }))
+    }
+    fn max_observed(&self) -> Option<usize> {
+        Some(self.k)
+    }
+}
+
+/// A planner that reads only the k nearest gets exactly the first k of the full
+/// observation, with the observed velocities, while the crowd mixes (the search for the
+/// k nearest starts from last step's radius and widens: it must never change the answer).
+#[test]
+fn the_k_nearest_are_the_first_k_of_everything_observed() {
+    let mut agents = String::new();
+    for i in 0..48 {
+        let (x, y) = (-7.0 + 2.0 * (i % 8) as f64, -6.0 + 2.4 * (i / 8) as f64);
+        let (turn, k) = (0.2 + 0.05 * (i % 7) as f64, 1 + i % 6);
+        agents.push_str(&format!(
+            "  - {{planner: {{type: test_recorder, k: {k}, turn: {turn}}}, start: {{position: [{x}, {y}], heading: {}}}, goal: {{position: [9.5, 9.5]}}}}\n",
+            0.7 * i as f64
+        ));
+    }
+    let yaml = common::open_scene("on_collision: continue", &agents);
+    let mut sim = common::scene(&yaml).unwrap().simulation().unwrap();
+    let mut compared = 0;
+    for _ in 0..60 {
+        let step = sim.world().step;
+        let expected: Vec<Vec<(AgentId, [u64; 2])>> = (0..48)
+            .map(|i| {
+                let k = 1 + i % 6;
+                let all = sim.observed_agents(AgentId(i)).unwrap();
+                all.iter()
+                    .take(k)
+                    .map(|o| {
+                        let v = o.state.velocity();
+                        (o.id, [v.x.to_bits(), v.y.to_bits()])
+                    })
+                    .collect()
+            })
+            .collect();
+        sim.step();
+        let seen = SEEN.lock().unwrap();
+        for (s, id, got) in seen.iter().filter(|e| e.0 == step) {
+            assert_eq!(got, &expected[id.0], "agent {} at step {s}", id.0);
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 48 * 60);
+}
