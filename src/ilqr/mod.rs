@@ -632,6 +632,9 @@ fn backward_general<D: Dynamics, C: Cost>(
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
         grad2 += expand_step(dynamics, cost, ws, t, newton);
+        // Qxx starts as lxx: take the buffer instead of copying it (expand_step zeroes
+        // lxx again before the next step).
+        std::mem::swap(&mut ws.qxx, &mut ws.d.lxx);
         let d = &ws.d;
         // VF = Vxx fx and VG = Vxx fu, column by column (Vxx symmetric: column r = row r);
         // then VF' = fx' Vxx, whose columns build Qxx = fx' Vxx fx and Qux' = fx' Vxx fu.
@@ -652,7 +655,6 @@ fn backward_general<D: Dynamics, C: Cost>(
                 vft[i + j * nx] = vf[j + i * nx];
             }
         }
-        ws.qxx.as_mut_slice().copy_from_slice(d.lxx.as_slice());
         let qxx = ws.qxx.as_mut_slice();
         for &(r, c, v) in &ws.nz_fx {
             axpy(
@@ -787,6 +789,36 @@ fn accumulate_columns<const N: usize>(
     }
 }
 
+/// `dst = 0` then [`accumulate_columns`], without the separate zeroing pass: each column
+/// is zeroed when its run starts (the same bits: every sum starts from +0.0).
+#[inline(always)]
+fn assign_columns<const N: usize>(
+    nz: &[(usize, usize, f64)],
+    src: &[[f64; N]],
+    dst: &mut [[f64; N]],
+) {
+    let mut zeroed = 0; // columns below this hold their final start value
+    let mut k = 0;
+    while k < nz.len() {
+        let c = nz[k].1;
+        if c >= zeroed {
+            dst[zeroed..=c].fill([0.0; N]);
+            zeroed = c + 1;
+        }
+        let mut acc = dst[c];
+        while k < nz.len() && nz[k].1 == c {
+            let (r, _, v) = nz[k];
+            let s = &src[r];
+            for i in 0..N {
+                acc[i] += v * s[i];
+            }
+            k += 1;
+        }
+        dst[c] = acc;
+    }
+    dst[zeroed..].fill([0.0; N]);
+}
+
 /// Columns of a column-major buffer holding `N`-row matrices.
 #[inline(always)]
 fn cols<const N: usize>(m: &[f64]) -> &[[f64; N]] {
@@ -815,16 +847,17 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
     let mut grad2 = 0.0;
     for t in (0..horizon).rev() {
         grad2 += expand_step(dynamics, cost, ws, t, newton);
+        // Qxx starts as lxx: take the buffer instead of copying it (expand_step zeroes
+        // lxx again before the next step).
+        std::mem::swap(&mut ws.qxx, &mut ws.d.lxx);
         let d = &ws.d;
         // VF = Vxx fx, VG = Vxx fu (Vxx symmetric: column r = row r), VF' = fx' Vxx;
         // Qxx = lxx + fx' Vxx fx and Qux' = lux' + fx' Vxx fu from VF' columns.
         let vxx = cols::<NX>(ws.vxx.as_slice());
         let vf = cols_mut::<NX>(ws.vf.as_mut_slice());
-        vf.fill([0.0; NX]);
-        accumulate_columns(&ws.nz_fx, vxx, vf);
+        assign_columns(&ws.nz_fx, vxx, vf);
         let vg = cols_mut::<NX>(ws.vg.as_mut_slice());
-        vg.fill([0.0; NX]);
-        accumulate_columns(&ws.nz_fu, vxx, vg);
+        assign_columns(&ws.nz_fu, vxx, vg);
         let vft = cols_mut::<NX>(ws.vft.as_mut_slice());
         for j in 0..NX {
             for i in 0..NX {
@@ -833,7 +866,6 @@ fn backward_fixed<const NX: usize, const NU: usize, D: Dynamics, C: Cost>(
         }
         let vft = cols::<NX>(ws.vft.as_slice());
         let qxx = cols_mut::<NX>(ws.qxx.as_mut_slice());
-        qxx.copy_from_slice(cols::<NX>(d.lxx.as_slice()));
         accumulate_columns(&ws.nz_fx, vft, qxx);
         let quxt = cols_mut::<NX>(ws.quxt.as_mut_slice());
         let lux = d.lux.as_slice();
