@@ -4,7 +4,11 @@
 //! `x_0` given. Each iteration linearises the dynamics, takes the cost's gradient and
 //! (positive semidefinite) Hessian blocks, solves the LQR backward pass with
 //! Levenberg-Marquardt regularisation on `Q_uu`, and rolls out with a backtracking line
-//! search (alpha = 1, 1/2, ...) that accepts any decrease.
+//! search (alpha = 1, 1/2, ...) that accepts any decrease. Near a minimum (see
+//! [`Settings::newton_switch`]) the backward pass also takes the curvature the PSD model
+//! leaves out and the dynamics' second derivatives (DDP), so that convergence turns from
+//! linear to quadratic; a Newton `Q_uu` that is not positive definite falls back to the
+//! PSD model for that iteration.
 //!
 //! Knows nothing of games or agents. [`solve`] allocates nothing (buffers live in a
 //! [`Workspace`]); the Jacobians' zero pattern is exploited (the stacked unicycles of a
