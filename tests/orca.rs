@@ -152,7 +152,8 @@ fn lp2d_and_clarabel_agree_on_random_problems() {
                 centre: Vec2::zeros(),
                 radius: 2.0,
             };
-            let (_, t) = ipgsim::orca::socp::least_violation(&lines, n_obst, &speed, None).unwrap();
+            let (_, t) =
+                ipgsim::orca::socp::least_violation(&lines, n_obst, &speed, None, None).unwrap();
             assert!(
                 t < 1e-6,
                 "case {case}: {how_a:?} vs {how_b:?}, least violation {t}"
@@ -229,6 +230,57 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
         sim.events().iter().all(|e| !e.kind.is_collision()),
         "no collisions: {:?}",
         sim.events()
+    );
+}
+
+/// The planner keeps its clarabel solvers between steps (new data into a solver of the
+/// same shape): every step's velocity equals a fresh solve's from the same state, to 1e-6,
+/// in the solved and in the fallback cases.
+#[test]
+fn kept_clarabel_solvers_choose_what_fresh_ones_do() {
+    let n = 12;
+    let mut agents = String::new();
+    for i in 0..n {
+        let a = (i as f64 + 0.05 * ((i * 7) % 5) as f64) * std::f64::consts::TAU / n as f64;
+        let (x, y) = (7.0 * a.cos(), 7.0 * a.sin());
+        agents.push_str(&format!(
+            "  - {{profile: orca_holonomic, planner: {{type: orca, pref_speed: 1.0, follow_route: false, solver: clarabel}}, start: {{position: [{x}, {y}], velocity: [0, 0]}}, goal: {{position: [{}, {}]}}}}\n",
+            -x, -y
+        ));
+    }
+    let text = format!(
+        "name: c12\ndt: 0.25\nmax_steps: 400\non_collision: continue\nboundary: {{min: [-40, -40], max: [40, 40]}}\nagents:\n{agents}"
+    );
+    let mut sim = scene(&text).unwrap().simulation().unwrap();
+    let goals: Vec<Vec2> = (0..n).map(|i| -sim.world().states[i].position()).collect();
+    let (mut solved, mut fallback) = (0, 0);
+    for k in 0..160 {
+        let pos: Vec<Vec2> = sim.world().states.iter().map(|s| s.position()).collect();
+        let vel: Vec<Vec2> = sim.world().states.iter().map(|s| s.velocity()).collect();
+        sim.step();
+        for i in 0..n {
+            let (_, fresh, how) =
+                common::rvo2_example_velocity(&pos, &vel, goals[i], i, Solver::Clarabel);
+            let plan = sim.last_plan(ipgsim::AgentId(i)).unwrap();
+            let kept = Vec2::new(
+                plan.diagnostic("vx").unwrap(),
+                plan.diagnostic("vy").unwrap(),
+            );
+            let d = (kept - fresh).norm();
+            assert!(
+                d < 1e-6,
+                "step {k} agent {i}: kept solver {kept}, fresh {fresh} ({how:?})"
+            );
+            match how {
+                Selection::Solved => solved += 1,
+                Selection::Fallback => fallback += 1,
+                _ => {}
+            }
+        }
+    }
+    assert!(
+        solved > 50 && fallback > 20,
+        "solved {solved}, fallback {fallback}"
     );
 }
 

@@ -24,7 +24,7 @@ use crate::planner::{
 };
 use crate::route::plan_route;
 pub use lines::{Body, Horizons, Line, Obstacles};
-pub use socp::Disc;
+pub use socp::{Disc, SolverCache};
 
 /// Which solver picks the velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -71,6 +71,20 @@ pub fn select_velocity(
     preferred: Vec2,
     reach: Option<Disc>,
 ) -> (Vec2, Selection, Option<String>) {
+    select_velocity_cached(solver, lines, n_obstacle, max_speed, preferred, reach, None)
+}
+
+/// [`select_velocity`] with clarabel solvers kept in `cache` between calls (one cache per
+/// agent: see [`SolverCache`]).
+pub fn select_velocity_cached(
+    solver: Solver,
+    lines: &[Line],
+    n_obstacle: usize,
+    max_speed: f64,
+    preferred: Vec2,
+    reach: Option<Disc>,
+    mut cache: Option<&mut SolverCache>,
+) -> (Vec2, Selection, Option<String>) {
     let within_reach = |v: Vec2| reach.is_none_or(|d| (v - d.centre).norm() <= d.radius);
     if preferred.norm_squared() <= max_speed * max_speed
         && lines.iter().all(|l| l.violation(preferred) <= 0.0)
@@ -103,12 +117,18 @@ pub fn select_velocity(
             let nearest = if clearly_conflicting(lines, n_obstacle, max_speed, preferred) {
                 Err(socp::SolveError::Infeasible)
             } else {
-                socp::nearest(lines, &speed, reach.as_ref(), preferred)
+                socp::nearest(
+                    lines,
+                    &speed,
+                    reach.as_ref(),
+                    preferred,
+                    cache.as_deref_mut(),
+                )
             };
             match nearest {
                 Ok(v) => (v, Selection::Solved, None),
                 Err(first) => {
-                    match socp::least_violation(lines, n_obstacle, &speed, reach.as_ref()) {
+                    match socp::least_violation(lines, n_obstacle, &speed, reach.as_ref(), cache) {
                         Ok((v, _)) => (v, Selection::Fallback, Some(first.to_string())),
                         Err(e) => (
                             Vec2::zeros(),
@@ -293,6 +313,7 @@ impl PlannerConfig for OrcaConfig {
             statics: Vec::new(),
             neighbours: Vec::new(),
             lines: Vec::new(),
+            solvers: SolverCache::default(),
             spare: None,
         }))
     }
@@ -313,6 +334,8 @@ pub struct Orca {
     statics: Vec<Body>,
     neighbours: Vec<Body>,
     lines: Vec<Line>,
+    /// This agent's clarabel solvers, kept between steps.
+    solvers: SolverCache,
     /// The plan of the step before, handed back by the world for reuse.
     spare: Option<Plan>,
 }
@@ -423,13 +446,14 @@ impl Planner for Orca {
             centre: body.velocity,
             radius: ego.limits.a_max * obs.dt,
         });
-        let (v, how, why) = select_velocity(
+        let (v, how, why) = select_velocity_cached(
             self.cfg.solver,
             &self.lines,
             n_obst,
             max_speed,
             preferred,
             reach,
+            Some(&mut self.solvers),
         );
         if let Some(why) = &why {
             tracing::debug!(agent = ego.id.0, "orca: {why}");
@@ -507,6 +531,7 @@ impl Planner for Orca {
     fn reset(&mut self) {
         self.route.clear();
         self.next = 0;
+        self.solvers.clear();
         if let Some(r) = self.reference.as_mut() {
             r.reset();
         }

@@ -37,6 +37,9 @@ fn settings() -> DefaultSettings<f64> {
         tol_gap_rel: 1e-10,
         tol_feas: 1e-10,
         max_iter: 100,
+        // So that a kept solver accepts new data of the same shape (SolverCache).
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
         ..DefaultSettings::default()
     }
 }
@@ -66,14 +69,26 @@ impl Rows {
     }
     fn line(&mut self, l: &Line, t_coeff: f64) {
         // det(d, p - v) <= t  <=>  d.y vx - d.x vy - t <= d.y p.x - d.x p.y.
+        // Both velocity entries are kept even when zero: the pattern then depends only on
+        // the problem's shape, as a kept solver needs.
         let d = l.direction;
-        self.push([d.y, -d.x, t_coeff], d.y * l.point.x - d.x * l.point.y);
+        let r = self.b.len();
+        self.cols[0].push((r, d.y));
+        self.cols[1].push((r, -d.x));
+        if t_coeff != 0.0 {
+            self.cols[2].push((r, t_coeff));
+        }
+        self.b.push(d.y * l.point.x - d.x * l.point.y);
     }
     /// `s = (radius, v - centre)` in the second-order cone.
     fn disc(&mut self, disc: &Disc) {
         self.push([0.0, 0.0, 0.0], disc.radius);
         self.push([-1.0, 0.0, 0.0], -disc.centre.x);
         self.push([0.0, -1.0, 0.0], -disc.centre.y);
+    }
+    /// The nonzero values in the order of [`Rows::matrix`] (column by column).
+    fn values(&self, n: usize) -> Vec<f64> {
+        self.cols[..n].iter().flatten().map(|&(_, v)| v).collect()
     }
     fn matrix(&self, n: usize) -> CscMatrix<f64> {
         let mut colptr = vec![0];
@@ -89,16 +104,89 @@ impl Rows {
     }
 }
 
+/// The shape of a problem: which program, how many lines (of them obstacle lines, for the
+/// fallback), with or without the reach cone. Equal shapes have equal sparsity patterns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct ProblemShape {
+    fallback: bool,
+    lines: usize,
+    obstacle_lines: usize,
+    reach: bool,
+}
+
+/// Clarabel solvers kept for the shapes an agent met lately: a solve of a known shape
+/// overwrites the data of the kept solver instead of setting one up (ordering, symbolic
+/// factorisation, allocation: a fifth of a crowd solve). Clarabel keeps the first
+/// problem's equilibration, so answers differ from a fresh solver's within the
+/// tolerances; one cache per agent keeps every run deterministic.
+#[derive(Default)]
+pub struct SolverCache {
+    kept: Vec<(ProblemShape, DefaultSolver<f64>)>,
+}
+
+impl SolverCache {
+    /// At most this many shapes (an agent's line count changes slowly).
+    const CAPACITY: usize = 8;
+
+    pub fn clear(&mut self) {
+        self.kept.clear();
+    }
+}
+
+impl std::fmt::Debug for SolverCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SolverCache")
+            .field("shapes", &self.kept.iter().map(|k| k.0).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
 fn run(
     p: &CscMatrix<f64>,
     q: &[f64],
     rows: &Rows,
     n: usize,
     cones: &[SupportedConeT<f64>],
+    shape: ProblemShape,
+    cache: Option<&mut SolverCache>,
 ) -> Result<Vec<f64>, SolveError> {
-    let a = rows.matrix(n);
-    let mut solver = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
-        .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
+    let mut fresh;
+    let solver = match cache {
+        Some(cache) => {
+            let kept = cache.kept.iter().position(|k| k.0 == shape);
+            // Equal shapes have equal patterns: only the values change.
+            let updated = kept.is_some_and(|k| {
+                let s = &mut cache.kept[k].1;
+                s.update_q(&q.to_vec()).is_ok()
+                    && s.update_A(&rows.values(n)).is_ok()
+                    && s.update_b(&rows.b).is_ok()
+            });
+            if !updated {
+                if let Some(k) = kept {
+                    cache.kept.remove(k);
+                }
+                let a = rows.matrix(n);
+                let s = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+                    .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
+                if cache.kept.len() == SolverCache::CAPACITY {
+                    cache.kept.remove(0);
+                }
+                cache.kept.push((shape, s));
+            }
+            let k = cache
+                .kept
+                .iter()
+                .position(|k| k.0 == shape)
+                .expect("just kept");
+            &mut cache.kept[k].1
+        }
+        None => {
+            let a = rows.matrix(n);
+            fresh = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+                .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
+            &mut fresh
+        }
+    };
     solver.solve();
     let sol = &solver.solution;
     match sol.status {
@@ -120,6 +208,7 @@ pub fn nearest(
     speed: &Disc,
     reach: Option<&Disc>,
     preferred: Vec2,
+    cache: Option<&mut SolverCache>,
 ) -> Result<Vec2, SolveError> {
     let mut rows = Rows::new();
     for l in lines {
@@ -132,7 +221,13 @@ pub fn nearest(
     }
     let p = CscMatrix::new(2, 2, vec![0, 1, 2], vec![0, 1], vec![2.0, 2.0]);
     let q = [-2.0 * preferred.x, -2.0 * preferred.y];
-    let x = run(&p, &q, &rows, 2, &cones)?;
+    let shape = ProblemShape {
+        fallback: false,
+        lines: lines.len(),
+        obstacle_lines: 0,
+        reach: reach.is_some(),
+    };
+    let x = run(&p, &q, &rows, 2, &cones, shape, cache)?;
     Ok(Vec2::new(x[0], x[1]))
 }
 
@@ -143,6 +238,7 @@ pub fn least_violation(
     n_obstacle: usize,
     speed: &Disc,
     reach: Option<&Disc>,
+    cache: Option<&mut SolverCache>,
 ) -> Result<(Vec2, f64), SolveError> {
     let mut rows = Rows::new();
     for (i, l) in lines.iter().enumerate() {
@@ -156,6 +252,12 @@ pub fn least_violation(
     }
     let p = CscMatrix::zeros((3, 3));
     let q = [0.0, 0.0, 1.0];
-    let x = run(&p, &q, &rows, 3, &cones)?;
+    let shape = ProblemShape {
+        fallback: true,
+        lines: lines.len(),
+        obstacle_lines: n_obstacle,
+        reach: reach.is_some(),
+    };
+    let x = run(&p, &q, &rows, 3, &cones, shape, cache)?;
     Ok((Vec2::new(x[0], x[1]), x[2]))
 }
