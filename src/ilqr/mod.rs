@@ -780,17 +780,31 @@ fn accumulate_columns<const N: usize>(
     let mut k = 0;
     while k < nz.len() {
         let c = nz[k].1;
-        let mut acc = dst[c];
-        while k < nz.len() && nz[k].1 == c {
-            let (r, _, v) = nz[k];
-            let s = &src[r];
-            for i in 0..N {
-                acc[i] += v * s[i];
-            }
-            k += 1;
-        }
-        dst[c] = acc;
+        k = add_run(nz, k, src, &mut dst[c]);
     }
+}
+
+/// Adds `v * src[r]` into `acc` for the run of nonzeros of one column that starts at `k`
+/// (in registers, written back once); returns where the next run starts.
+#[inline(always)]
+fn add_run<const N: usize>(
+    nz: &[(usize, usize, f64)],
+    mut k: usize,
+    src: &[[f64; N]],
+    out: &mut [f64; N],
+) -> usize {
+    let c = nz[k].1;
+    let mut acc = *out;
+    while k < nz.len() && nz[k].1 == c {
+        let (r, _, v) = nz[k];
+        let s = &src[r];
+        for i in 0..N {
+            acc[i] += v * s[i];
+        }
+        k += 1;
+    }
+    *out = acc;
+    k
 }
 
 /// `dst = 0` then [`accumulate_columns`], without the separate zeroing pass: each column
@@ -809,16 +823,7 @@ fn assign_columns<const N: usize>(
             dst[zeroed..=c].fill([0.0; N]);
             zeroed = c + 1;
         }
-        let mut acc = dst[c];
-        while k < nz.len() && nz[k].1 == c {
-            let (r, _, v) = nz[k];
-            let s = &src[r];
-            for i in 0..N {
-                acc[i] += v * s[i];
-            }
-            k += 1;
-        }
-        dst[c] = acc;
+        k = add_run(nz, k, src, &mut dst[c]);
     }
     dst[zeroed..].fill([0.0; N]);
 }

@@ -988,6 +988,38 @@ mod tests {
         );
     }
 
+    /// Obstacles near the test agents: round parts, sides and an agent inside a box.
+    fn term_shapes() -> Vec<Shape> {
+        vec![
+            Shape::Circle {
+                center: [0.6, 0.0],
+                radius: 0.3,
+            },
+            Shape::Rectangle {
+                center: [0.52, 0.5],
+                size: [0.6, 0.4],
+                angle: 0.0,
+            },
+            Shape::Rectangle {
+                center: [0.4, -0.3],
+                size: [0.5, 0.3],
+                angle: 0.7,
+            },
+            // Agent 0 at the origin inside this box.
+            Shape::Rectangle {
+                center: [0.1, 0.05],
+                size: [0.6, 0.5],
+                angle: 0.3,
+            },
+            Shape::Polygon {
+                vertices: vec![[0.3, -0.2], [0.9, 0.1], [0.4, 0.6]],
+            },
+            Shape::Polygon {
+                vertices: vec![[-0.3, -0.3], [0.4, -0.2], [0.2, 0.4], [-0.2, 0.3]],
+            },
+        ]
+    }
+
     /// The PSD Hessians plus `stage_curvature` equal the unclipped central-difference
     /// Hessian: the exact Hessian of Newton steps.
     fn check_exact(name: &str, g: &Game) {
@@ -1011,29 +1043,7 @@ mod tests {
         // All three pairs inside d_safe, each with a negative tangential eigenvalue.
         check_exact("pairs", &g);
         let mut rounded_cases = 0;
-        for s in [
-            Shape::Circle {
-                center: [0.6, 0.0],
-                radius: 0.3,
-            },
-            // Agent 0 (origin) in a corner region of this rotated box, agent 1 beside it.
-            Shape::Rectangle {
-                center: [0.4, -0.3],
-                size: [0.5, 0.3],
-                angle: 0.7,
-            },
-            Shape::Rectangle {
-                center: [0.1, 0.05],
-                size: [0.6, 0.5],
-                angle: 0.3,
-            },
-            Shape::Polygon {
-                vertices: vec![[0.3, -0.2], [0.9, 0.1], [0.4, 0.6]],
-            },
-            Shape::Polygon {
-                vertices: vec![[-0.3, -0.3], [0.4, -0.2], [0.2, 0.4], [-0.2, 0.3]],
-            },
-        ] {
+        for s in term_shapes() {
             let mut g = base();
             g.obstacles.push(ObstacleTerm {
                 shape: ObstacleShape::from_shape(&s),
@@ -1310,35 +1320,7 @@ mod tests {
 
     #[test]
     fn obstacle_terms_for_every_shape() {
-        let shapes = [
-            Shape::Circle {
-                center: [0.6, 0.0],
-                radius: 0.3,
-            },
-            Shape::Rectangle {
-                center: [0.52, 0.5],
-                size: [0.6, 0.4],
-                angle: 0.0,
-            },
-            Shape::Rectangle {
-                center: [0.4, -0.3],
-                size: [0.5, 0.3],
-                angle: 0.7,
-            },
-            // Agent 0 at the origin inside this box.
-            Shape::Rectangle {
-                center: [0.1, 0.05],
-                size: [0.6, 0.5],
-                angle: 0.3,
-            },
-            Shape::Polygon {
-                vertices: vec![[0.3, -0.2], [0.9, 0.1], [0.4, 0.6]],
-            },
-            Shape::Polygon {
-                vertices: vec![[-0.3, -0.3], [0.4, -0.2], [0.2, 0.4], [-0.2, 0.3]],
-            },
-        ];
-        for s in &shapes {
+        for s in &term_shapes() {
             let mut g = base();
             for a in &mut g.agents {
                 a.q = [0.0; 4];
