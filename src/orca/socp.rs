@@ -161,23 +161,22 @@ fn run(
                     && s.update_A(&rows.values(n)).is_ok()
                     && s.update_b(&rows.b).is_ok()
             });
-            if !updated {
-                if let Some(k) = kept {
-                    cache.kept.remove(k);
+            let k = match kept {
+                Some(k) if updated => k,
+                _ => {
+                    if let Some(k) = kept {
+                        cache.kept.remove(k);
+                    }
+                    let a = rows.matrix(n);
+                    let s = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+                        .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
+                    if cache.kept.len() == SolverCache::CAPACITY {
+                        cache.kept.remove(0);
+                    }
+                    cache.kept.push((shape, s));
+                    cache.kept.len() - 1
                 }
-                let a = rows.matrix(n);
-                let s = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
-                    .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
-                if cache.kept.len() == SolverCache::CAPACITY {
-                    cache.kept.remove(0);
-                }
-                cache.kept.push((shape, s));
-            }
-            let k = cache
-                .kept
-                .iter()
-                .position(|k| k.0 == shape)
-                .expect("just kept");
+            };
             &mut cache.kept[k].1
         }
         None => {
