@@ -177,25 +177,30 @@ fn lp2d_and_clarabel_agree_on_random_problems() {
     assert!(borderline < 20, "{borderline} borderline cases");
 }
 
+/// `n` holonomic ORCA agents (RVO2's example parameters) on a slightly irregular circle of
+/// `radius`, each bound for the opposite point, with `solver`.
+fn circle_crowd(n: usize, radius: f64, solver: &str) -> String {
+    let mut agents = String::new();
+    for i in 0..n {
+        let a = (i as f64 + 0.05 * ((i * 7) % 5) as f64) * std::f64::consts::TAU / n as f64;
+        let (x, y) = (radius * a.cos(), radius * a.sin());
+        agents.push_str(&format!(
+            "  - {{profile: orca_holonomic, planner: {{type: orca, pref_speed: 1.0, follow_route: false, solver: {solver}}}, start: {{position: [{x}, {y}], velocity: [0, 0]}}, goal: {{position: [{}, {}]}}}}\n",
+            -x, -y
+        ));
+    }
+    format!(
+        "name: circle{n}\ndt: 0.25\nmax_steps: 400\non_collision: continue\nboundary: {{min: [-40, -40], max: [40, 40]}}\nagents:\n{agents}"
+    )
+}
+
 /// The simulation adds nothing of its own: a scene of holonomic ORCA agents moves exactly
 /// as the bare RVO2 update loop (all decide from one snapshot, velocity applied, position
 /// += velocity dt) built from the same pure functions.
 #[test]
 fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
     let n = 8;
-    let mut agents = String::new();
-    for i in 0..n {
-        let a = (i as f64 + 0.05 * ((i * 7) % 5) as f64) * std::f64::consts::TAU / n as f64;
-        let (x, y) = (12.0 * a.cos(), 12.0 * a.sin());
-        agents.push_str(&format!(
-            "  - {{profile: orca_holonomic, planner: {{type: orca, pref_speed: 1.0, follow_route: false, solver: lp2d}}, start: {{position: [{x}, {y}], velocity: [0, 0]}}, goal: {{position: [{}, {}]}}}}\n",
-            -x, -y
-        ));
-    }
-    let text = format!(
-        "name: c8\ndt: 0.25\nmax_steps: 400\non_collision: continue\nboundary: {{min: [-40, -40], max: [40, 40]}}\nagents:\n{agents}"
-    );
-    let s = scene(&text).unwrap();
+    let s = scene(&circle_crowd(n, 12.0, "lp2d")).unwrap();
     let mut sim = s.simulation().unwrap();
     let mut pos: Vec<Vec2> = (0..n).map(|i| sim.world().states[i].position()).collect();
     let goals: Vec<Vec2> = pos.iter().map(|p| -p).collect();
@@ -239,19 +244,10 @@ fn simulated_orca_crowd_equals_the_bare_rvo2_loop() {
 #[test]
 fn kept_clarabel_solvers_choose_what_fresh_ones_do() {
     let n = 12;
-    let mut agents = String::new();
-    for i in 0..n {
-        let a = (i as f64 + 0.05 * ((i * 7) % 5) as f64) * std::f64::consts::TAU / n as f64;
-        let (x, y) = (7.0 * a.cos(), 7.0 * a.sin());
-        agents.push_str(&format!(
-            "  - {{profile: orca_holonomic, planner: {{type: orca, pref_speed: 1.0, follow_route: false, solver: clarabel}}, start: {{position: [{x}, {y}], velocity: [0, 0]}}, goal: {{position: [{}, {}]}}}}\n",
-            -x, -y
-        ));
-    }
-    let text = format!(
-        "name: c12\ndt: 0.25\nmax_steps: 400\non_collision: continue\nboundary: {{min: [-40, -40], max: [40, 40]}}\nagents:\n{agents}"
-    );
-    let mut sim = scene(&text).unwrap().simulation().unwrap();
+    let mut sim = scene(&circle_crowd(n, 7.0, "clarabel"))
+        .unwrap()
+        .simulation()
+        .unwrap();
     let goals: Vec<Vec2> = (0..n).map(|i| -sim.world().states[i].position()).collect();
     let (mut solved, mut fallback) = (0, 0);
     for k in 0..160 {
