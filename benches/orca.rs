@@ -5,7 +5,9 @@
 //! (steps 701-800, every agent surrounded).
 //! `cargo bench --bench orca` (all), or e.g. `cargo bench --bench orca -- lp2d dense 1`
 //! (only configurations matching every word: solver, `N=250`-style size or `dense`, thread
-//! count), for profiling one configuration; `ORCA_BENCH_STEPS=N` times N steps instead of 100.
+//! count), for profiling one configuration; `ORCA_BENCH_STEPS=N` times N steps instead of 100;
+//! `ORCA_BENCH_REPEAT=R` replays them R times from a fresh simulation (the median is over
+//! all R x N steps), to give a profiler more than the scene build to look at.
 
 use std::time::Instant;
 
@@ -30,23 +32,24 @@ fn circle(n: usize, solver: &str) -> Scene {
     Scene::from_yaml(&text, "circle.yaml", Some(&dir)).expect("bench scene")
 }
 
-fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize) -> f64 {
+fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize, repeat: usize) -> f64 {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut sim = scene.simulation().unwrap();
-        for _ in 0..skip {
-            sim.step();
-        }
-        let mut times: Vec<f64> = (0..count)
-            .map(|_| {
+        let mut times = Vec::with_capacity(count * repeat);
+        for _ in 0..repeat.max(1) {
+            let mut sim = scene.simulation().unwrap();
+            for _ in 0..skip {
+                sim.step();
+            }
+            times.extend((0..count).map(|_| {
                 let t = Instant::now();
                 sim.step();
                 t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
+            }));
+        }
         times.sort_by(f64::total_cmp);
         times[times.len() / 2]
     })
@@ -63,6 +66,10 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
+    let repeat: usize = std::env::var("ORCA_BENCH_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     println!("ORCA circle, median ms per step");
     for solver in ["lp2d", "clarabel"] {
         for (n, phase, skip) in [
@@ -85,7 +92,7 @@ fn main() {
             let scene = circle(n, solver);
             let ms = |t: usize| {
                 if wanted(&tags(t)) {
-                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, steps))
+                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, steps, repeat))
                 } else {
                     format!("{:>8}   ", "-")
                 }

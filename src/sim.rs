@@ -441,6 +441,7 @@ impl Simulation {
                         ego: EgoView {
                             id: spec.id,
                             state: world.states[i],
+                            velocity: snap.velocities[i],
                             radius: spec.radius,
                             goal: spec.goal,
                             limits: spec.limits,

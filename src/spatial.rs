@@ -5,96 +5,163 @@
 
 use crate::geometry::Vec2;
 
-/// Points bucketed into square cells of side `cell` (m).
+/// Points bucketed into cells: columns of width `column_width` (m), each sorted into rows
+/// of height `cell` (m), so that a query reads its columns' starts from a table and finds
+/// its first row with one short search per column.
 #[derive(Debug, Clone)]
 pub struct SpatialGrid {
     cell: f64,
-    // (cell x, cell y, point index), sorted so each cell is one contiguous run.
-    entries: Vec<(i64, i64, usize)>,
-    // (cell x, index of its first entry) per occupied column, so a query searches the
-    // short column list once instead of all entries once per column.
-    columns: Vec<(i64, usize)>,
-    points: Vec<Vec2>,
+    /// `cell`, or wider when the points spread over more than [`max_columns`] cells.
+    column_width: f64,
+    /// Key of the first column.
+    x_min: i64,
+    /// `column_start[k]..column_start[k + 1]` are the entries of column `x_min + k`.
+    column_start: Vec<u32>,
+    /// Sorted by (column, row, index); the point is kept beside its keys so that a scan
+    /// reads one array.
+    entries: Vec<Entry>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    row: i64,
+    index: usize,
+    point: Vec2,
+}
+
+/// The most columns a grid of `n` points keeps (the table is rebuilt every step).
+fn max_columns(n: usize) -> usize {
+    4 * n + 64
+}
+
+/// `floor(v)` as an integer key (saturating, as `as` casts are). `f64::floor` is a libm
+/// call on baseline x86-64, and keys are taken for every point and query each step.
+fn floor_key(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 impl SpatialGrid {
-    /// Buckets `points` (indexed by their position in the iterator's `usize`).
-    /// `cell` should be about the usual query radius.
+    /// Buckets `points` (each with the index that queries report). `cell` should be
+    /// about the usual query radius.
     pub fn build(points: impl IntoIterator<Item = (usize, Vec2)>, cell: f64) -> Self {
         let cell = if cell.is_finite() && cell > 0.0 {
             cell
         } else {
             1.0
         };
-        let mut entries = Vec::new();
-        let mut pts = Vec::new();
-        for (i, p) in points {
-            if pts.len() <= i {
-                pts.resize(i + 1, Vec2::new(f64::NAN, f64::NAN));
-            }
-            pts[i] = p;
-            let (cx, cy) = Self::key(cell, p);
-            entries.push((cx, cy, i));
+        let mut entries: Vec<Entry> = points
+            .into_iter()
+            .map(|(index, point)| Entry {
+                row: floor_key(point.y / cell),
+                index,
+                point,
+            })
+            .collect();
+        let (lo, hi) = entries
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| {
+                (l.min(e.point.x), h.max(e.point.x))
+            });
+        let mut column_width = cell;
+        if entries.is_empty() || !(hi - lo).is_finite() {
+            column_width = if entries.is_empty() {
+                cell
+            } else {
+                f64::INFINITY
+            };
+        } else if (hi - lo) / cell >= (max_columns(entries.len()) - 2) as f64 {
+            column_width = (hi - lo) / (max_columns(entries.len()) - 2) as f64;
         }
-        entries.sort_unstable();
-        let mut columns: Vec<(i64, usize)> = Vec::new();
-        for (k, e) in entries.iter().enumerate() {
-            if columns.last().is_none_or(|c| c.0 != e.0) {
-                columns.push((e.0, k));
+        let column = |x: f64| {
+            if column_width.is_finite() {
+                floor_key(x / column_width)
+            } else {
+                0
             }
+        };
+        let x_min = if entries.is_empty() { 0 } else { column(lo) };
+        let span = if entries.is_empty() {
+            0
+        } else {
+            (column(hi) - x_min) as usize + 1
+        };
+        // Counting sort into columns, then each (short) column by row and index.
+        let mut column_start = vec![0u32; span + 1];
+        // Clamped only for non-finite points, which no query can reach anyway.
+        let slot = |e: &Entry| (column(e.point.x) - x_min).clamp(0, span as i64 - 1) as usize;
+        for e in &entries {
+            column_start[slot(e) + 1] += 1;
+        }
+        for k in 0..span {
+            column_start[k + 1] += column_start[k];
+        }
+        let mut next = column_start.clone();
+        let mut sorted = entries.clone();
+        for e in &entries {
+            let k = slot(e);
+            sorted[next[k] as usize] = *e;
+            next[k] += 1;
+        }
+        entries = sorted;
+        for k in 0..span {
+            let run = &mut entries[column_start[k] as usize..column_start[k + 1] as usize];
+            run.sort_unstable_by_key(|e| (e.row, e.index));
         }
         Self {
             cell,
+            column_width,
+            x_min,
+            column_start,
             entries,
-            columns,
-            points: pts,
         }
-    }
-
-    fn key(cell: f64, p: Vec2) -> (i64, i64) {
-        ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64)
     }
 
     /// Calls `f(index, distance)` for every point within `radius` of `center`
     /// (cell by cell; callers sort when order matters).
     pub fn for_each_within(&self, center: Vec2, radius: f64, mut f: impl FnMut(usize, f64)) {
-        let (x0, y0) = Self::key(self.cell, center - Vec2::new(radius, radius));
-        let (x1, y1) = Self::key(self.cell, center + Vec2::new(radius, radius));
-        // A huge (or non-finite) radius would mean scanning a huge range of empty cells:
-        // scan all points instead. i128 keeps the span exact for any cell keys.
-        let span = (x1 as i128 - x0 as i128 + 1).saturating_mul(y1 as i128 - y0 as i128 + 1);
         // The square root only for points that can pass: a squared distance above this
         // cannot have a distance <= radius (the margin is far above rounding).
         let reject = radius * radius * (1.0 + 1e-12);
-        let mut visit = |i: usize| {
-            let d2 = (self.points[i] - center).norm_squared();
+        let mut visit = |e: &Entry| {
+            let d2 = (e.point - center).norm_squared();
             if d2 <= reject {
                 let d = d2.sqrt(); // = norm(), which is the root of norm_squared()
                 if d <= radius {
-                    f(i, d);
+                    f(e.index, d);
                 }
             }
         };
-        if !radius.is_finite() || span > self.entries.len() as i128 * 4 + 16 {
-            for &(_, _, i) in &self.entries {
-                visit(i);
-            }
+        if !radius.is_finite() {
+            self.entries.iter().for_each(visit);
             return;
         }
-        // Occupied columns x0..=x1 in order, each scanned from its first cell >= y0.
-        let first = self.columns.partition_point(|c| c.0 < x0);
-        for (k, &(cx, start)) in self.columns.iter().enumerate().skip(first) {
-            if cx > x1 {
-                break;
+        // The box is padded so that rounding in `center - radius` cannot drop a cell.
+        let pad = radius * (1.0 + 1e-9) + 1e-9;
+        let column = |x: f64| {
+            if self.column_width.is_finite() {
+                floor_key(x / self.column_width) - self.x_min
+            } else {
+                0
             }
-            let end = self.columns.get(k + 1).map_or(self.entries.len(), |c| c.1);
-            let column = &self.entries[start..end];
-            let lo = column.partition_point(|e| e.1 < y0);
-            for &(_, ey, i) in &column[lo..] {
-                if ey > y1 {
+        };
+        let span = self.column_start.len() as i64 - 1;
+        let first = column(center.x - pad).max(0);
+        let last = column(center.x + pad).min(span - 1);
+        let (y0, y1) = (
+            floor_key((center.y - pad) / self.cell),
+            floor_key((center.y + pad) / self.cell),
+        );
+        for k in first..=last {
+            let k = k as usize;
+            let run =
+                &self.entries[self.column_start[k] as usize..self.column_start[k + 1] as usize];
+            let from = run.partition_point(|e| e.row < y0);
+            for e in &run[from..] {
+                if e.row > y1 {
                     break;
                 }
-                visit(i);
+                visit(e);
             }
         }
     }
@@ -104,34 +171,97 @@ impl SpatialGrid {
 mod tests {
     use super::*;
 
-    #[test]
-    fn matches_brute_force() {
-        let mut pts = Vec::new();
-        let mut s = 12345u64;
-        for _ in 0..500 {
+    fn uniform(n: usize, seed: u64, half_width: f64) -> Vec<Vec2> {
+        let mut s = seed;
+        let mut next = || {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            let x = (s >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0;
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let y = (s >> 11) as f64 / (1u64 << 53) as f64 * 40.0 - 20.0;
-            pts.push(Vec2::new(x, y));
-        }
-        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), 3.0);
-        for (c, r) in [
-            (Vec2::new(0.0, 0.0), 5.0),
-            (Vec2::new(-19.0, 7.0), 2.5),
-            (Vec2::new(3.0, 3.0), 500.0),
-        ] {
+            ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * half_width
+        };
+        (0..n).map(|_| Vec2::new(next(), next())).collect()
+    }
+
+    fn assert_matches_brute_force(pts: &[Vec2], cell: f64, queries: &[(Vec2, f64)]) {
+        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), cell);
+        for &(c, r) in queries {
             let mut got = Vec::new();
-            grid.for_each_within(c, r, |i, _| got.push(i));
+            grid.for_each_within(c, r, |i, d| {
+                assert_eq!(d, (pts[i] - c).norm());
+                got.push(i);
+            });
             got.sort();
             let want: Vec<usize> = (0..pts.len())
                 .filter(|&i| (pts[i] - c).norm() <= r)
                 .collect();
-            assert_eq!(got, want);
+            assert_eq!(got, want, "query at {c:?} radius {r}");
+        }
+    }
+
+    #[test]
+    fn matches_brute_force() {
+        let pts = uniform(500, 12345, 20.0);
+        let queries = [
+            (Vec2::new(0.0, 0.0), 5.0),
+            (Vec2::new(-19.0, 7.0), 2.5),
+            (Vec2::new(3.0, 3.0), 500.0),
+            (Vec2::new(60.0, -70.0), 3.0),   // outside the points' box
+            (Vec2::new(60.0, -70.0), 100.0), // from outside, reaching in
+            (Vec2::new(1.0, 1.0), f64::INFINITY),
+            (Vec2::new(1.0, 1.0), 0.0),
+        ];
+        assert_matches_brute_force(&pts, 3.0, &queries);
+        // Points on cell borders, and queries whose box edges fall on them.
+        let lattice: Vec<Vec2> = (-5..=5)
+            .flat_map(|i| (-5..=5).map(move |j| Vec2::new(3.0 * i as f64, 3.0 * j as f64)))
+            .collect();
+        assert_matches_brute_force(
+            &lattice,
+            3.0,
+            &[(Vec2::new(0.0, 0.0), 3.0), (Vec2::new(3.0, -6.0), 6.0)],
+        );
+        assert_matches_brute_force(&[], 3.0, &[(Vec2::new(0.0, 0.0), 10.0)]);
+    }
+
+    #[test]
+    fn widely_spread_points_share_wider_columns() {
+        // Two crowds a million cells apart: more columns than the table keeps, so columns
+        // widen; the answers must not change.
+        let mut pts = uniform(200, 7, 10.0);
+        pts.extend(
+            uniform(200, 8, 10.0)
+                .iter()
+                .map(|p| p + Vec2::new(3e6, -2e6)),
+        );
+        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), 3.0);
+        assert!(grid.column_width > 3.0);
+        assert!(grid.column_start.len() <= max_columns(pts.len()) + 1);
+        assert_matches_brute_force(
+            &pts,
+            3.0,
+            &[
+                (Vec2::new(0.0, 0.0), 4.0),
+                (Vec2::new(3e6 + 2.0, -2e6), 6.0),
+                (Vec2::new(1.5e6, -1e6), 2e6),
+            ],
+        );
+    }
+
+    #[test]
+    fn floor_key_is_floor() {
+        for v in [
+            -2.5,
+            -2.0,
+            -1e-300,
+            -0.0,
+            0.0,
+            0.5,
+            1.0,
+            7.999999,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+        ] {
+            assert_eq!(floor_key(v), v.floor() as i64, "{v}");
         }
     }
 }

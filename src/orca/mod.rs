@@ -396,7 +396,7 @@ impl Planner for Orca {
             .get_or_insert_with(|| Obstacles::from_map(obs.map));
         let body = Body {
             position: ego.state.position(),
-            velocity: ego.state.velocity(),
+            velocity: ego.velocity,
             radius: ego.radius + self.cfg.radius_margin,
         };
         let max_speed = ego.limits.v_max;

@@ -23,6 +23,8 @@ use std::sync::Arc;
 pub struct EgoView {
     pub id: AgentId,
     pub state: State,
+    /// Its velocity (m/s): `state.velocity()`, computed once per step.
+    pub velocity: Vec2,
     pub radius: f64,
     pub goal: Goal,
     pub limits: Limits,

@@ -324,7 +324,7 @@ impl Planner for PluginPlanner {
     fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
         let e = &obs.ego;
         let p = e.state.position();
-        let vel = e.state.velocity();
+        let vel = e.velocity;
         self.others.clear();
         self.others.extend(obs.others.iter().map(|a| {
             let v = a.velocity;
