@@ -2,7 +2,8 @@
 //! 200 m * N / 250, so the spacing stays that of the example), both solvers, 1 and 2
 //! threads. Prints the median wall time per world step (perception + ORCA + move) over
 //! the approach phase (steps 1-100), and for N = 250 also over the dense crossing
-//! (steps 701-800, every agent surrounded).
+//! (steps 701-800, every agent surrounded) and over the whole episode (every step until all
+//! agents have arrived, as RVO2's example runs it).
 //! `cargo bench --bench orca` (all), or e.g. `cargo bench --bench orca -- lp2d dense 1`
 //! (only configurations matching every word: solver, `N=250`-style size or `dense`, thread
 //! count), for profiling one configuration; `ORCA_BENCH_STEPS=N` times N steps instead of 100;
@@ -38,17 +39,19 @@ fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize, repe
         .build()
         .unwrap();
     pool.install(|| {
-        let mut times = Vec::with_capacity(count * repeat);
+        let mut times = Vec::new();
         for _ in 0..repeat.max(1) {
             let mut sim = scene.simulation().unwrap();
             for _ in 0..skip {
                 sim.step();
             }
-            times.extend((0..count).map(|_| {
+            for _ in 0..count {
                 let t = Instant::now();
-                sim.step();
-                t.elapsed().as_secs_f64() * 1e3
-            }));
+                if !sim.step() {
+                    break; // the episode ended
+                }
+                times.push(t.elapsed().as_secs_f64() * 1e3);
+            }
         }
         times.sort_by(f64::total_cmp);
         times[times.len() / 2]
@@ -77,6 +80,7 @@ fn main() {
             (1000, "approach", 0),
             (5000, "approach", 0),
             (250, "dense", 700),
+            (250, "episode", 0),
         ] {
             let tags = |t: usize| {
                 [
@@ -90,15 +94,23 @@ fn main() {
                 continue;
             }
             let scene = circle(n, solver);
+            let count = if phase == "episode" { usize::MAX } else { steps };
             let ms = |t: usize| {
                 if wanted(&tags(t)) {
-                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, steps, repeat))
+                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, count, repeat))
                 } else {
                     format!("{:>8}   ", "-")
                 }
             };
             let (one, two) = (ms(1), ms(2));
-            println!("{solver:>8} N={n:>5} {phase:<9} {one} (1 thread) {two} (2 threads)");
+            let note = if phase == "episode" {
+                let mut sim = scene.simulation().unwrap();
+                let end = sim.run(|_| {});
+                format!("  ({} steps, {})", sim.world().step, end.name())
+            } else {
+                String::new()
+            };
+            println!("{solver:>8} N={n:>5} {phase:<9} {one} (1 thread) {two} (2 threads){note}");
         }
     }
 }

@@ -165,6 +165,12 @@ pub fn obstacle_neighbours(
         if left_of(v.point, q, p) >= 0.0 {
             continue; // inside or behind this edge: it cannot be seen
         }
+        // The segment is no nearer than its line: most edges are dropped without the
+        // division (the margin keeps every edge the exact test could keep).
+        let off_line = det(v.unit_dir, p - v.point);
+        if off_line * off_line > range_sq * (1.0 + 1e-9) {
+            continue;
+        }
         let d = dist_sq_point_segment(v.point, q, p);
         if d < range_sq {
             out.push((d, i));
