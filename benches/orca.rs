@@ -94,7 +94,11 @@ fn main() {
                 continue;
             }
             let scene = circle(n, solver);
-            let count = if phase == "episode" { usize::MAX } else { steps };
+            let count = if phase == "episode" {
+                usize::MAX
+            } else {
+                steps
+            };
             let ms = |t: usize| {
                 if wanted(&tags(t)) {
                     format!("{:8.3} ms", median_step_ms(&scene, t, skip, count, repeat))

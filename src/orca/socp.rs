@@ -29,7 +29,12 @@ pub enum SolveError {
     Setup(String),
 }
 
-fn settings() -> DefaultSettings<f64> {
+/// `refine`: iterative refinement of the KKT solves, clarabel's default. These systems are
+/// tiny and well scaled (`P = 2I`, unit line normals), and clarabel judges convergence from
+/// its own residuals, not from the refined solves: without refinement a crowd solve takes
+/// the same iterations at four fifths of the time (dense Circle: 15.2 -> 12.1 ms per step),
+/// and a solve that then ends short of the full tolerances is repeated with it.
+fn settings(refine: bool) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         // Tight enough to agree with the exact 2-D programs to well below 1e-6.
@@ -40,6 +45,7 @@ fn settings() -> DefaultSettings<f64> {
         // So that a kept solver accepts new data of the same shape (SolverCache).
         presolve_enable: false,
         input_sparse_dropzeros: false,
+        iterative_refinement_enable: refine,
         ..DefaultSettings::default()
     }
 }
@@ -168,7 +174,7 @@ fn run(
                         cache.kept.remove(k);
                     }
                     let a = rows.matrix(n);
-                    let s = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+                    let s = DefaultSolver::new(p, q, &a, &rows.b, cones, settings(false))
                         .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
                     if cache.kept.len() == SolverCache::CAPACITY {
                         cache.kept.remove(0);
@@ -181,12 +187,23 @@ fn run(
         }
         None => {
             let a = rows.matrix(n);
-            fresh = DefaultSolver::new(p, q, &a, &rows.b, cones, settings())
+            fresh = DefaultSolver::new(p, q, &a, &rows.b, cones, settings(false))
                 .map_err(|e| SolveError::Setup(format!("{e:?}")))?;
             &mut fresh
         }
     };
     solver.solve();
+    if !matches!(
+        solver.solution.status,
+        SolverStatus::Solved | SolverStatus::PrimalInfeasible
+    ) && solver.update_settings(settings(true)).is_ok()
+    {
+        // Short of the full tolerances (1 solve in 10 000 in a dense crowd): again, with
+        // refined KKT solves.
+        solver.solve();
+        // Only mutable settings change, so going back cannot fail.
+        let _ = solver.update_settings(settings(false));
+    }
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved
