@@ -38,7 +38,11 @@ fn max_columns(n: usize) -> usize {
 /// call on baseline x86-64, and keys are taken for every point and query each step.
 fn floor_key(v: f64) -> i64 {
     let t = v as i64;
-    if (t as f64) > v { t - 1 } else { t }
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 impl SpatialGrid {
@@ -63,33 +67,40 @@ impl SpatialGrid {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| {
                 (l.min(e.point.x), h.max(e.point.x))
             });
+        let n = entries.len();
         let mut column_width = cell;
-        if entries.is_empty() || !(hi - lo).is_finite() {
-            column_width = if entries.is_empty() {
-                cell
-            } else {
-                f64::INFINITY
-            };
-        } else if (hi - lo) / cell >= (max_columns(entries.len()) - 2) as f64 {
-            column_width = (hi - lo) / (max_columns(entries.len()) - 2) as f64;
+        if !(hi - lo).is_finite() {
+            column_width = f64::INFINITY; // no points, or spread beyond f64: one column
+        } else if (hi - lo) / cell >= (max_columns(n) - 2) as f64 {
+            column_width = (hi - lo) / (max_columns(n) - 2) as f64;
         }
-        let column = |x: f64| {
-            if column_width.is_finite() {
-                floor_key(x / column_width)
+        // Keys saturate for far-out points (`as` casts do), so differences of keys
+        // saturate too.
+        let key = |x: f64, width: f64| {
+            if width.is_finite() {
+                floor_key(x / width)
             } else {
                 0
             }
         };
-        let x_min = if entries.is_empty() { 0 } else { column(lo) };
-        let span = if entries.is_empty() {
+        let key_span = |width: f64| key(hi, width).saturating_sub(key(lo, width)) as u64;
+        if n > 0 && key_span(column_width) >= max_columns(n) as u64 {
+            // Rounding of keys near the i64 limits: one column, still correct.
+            column_width = f64::INFINITY;
+        }
+        let column = |x: f64| key(x, column_width);
+        let x_min = if n == 0 { 0 } else { column(lo) };
+        let span = if n == 0 {
             0
         } else {
-            (column(hi) - x_min) as usize + 1
+            key_span(column_width) as usize + 1
         };
         // Counting sort into columns, then each (short) column by row and index.
         let mut column_start = vec![0u32; span + 1];
         // Clamped only for non-finite points, which no query can reach anyway.
-        let slot = |e: &Entry| (column(e.point.x) - x_min).clamp(0, span as i64 - 1) as usize;
+        let slot = |e: &Entry| {
+            (column(e.point.x).saturating_sub(x_min)).clamp(0, span as i64 - 1) as usize
+        };
         for e in &entries {
             column_start[slot(e) + 1] += 1;
         }
@@ -140,7 +151,7 @@ impl SpatialGrid {
         let pad = radius * (1.0 + 1e-9) + 1e-9;
         let column = |x: f64| {
             if self.column_width.is_finite() {
-                floor_key(x / self.column_width) - self.x_min
+                floor_key(x / self.column_width).saturating_sub(self.x_min)
             } else {
                 0
             }
@@ -245,6 +256,30 @@ mod tests {
                 (Vec2::new(1.5e6, -1e6), 2e6),
             ],
         );
+    }
+
+    #[test]
+    fn far_out_points_and_huge_radii_stay_correct() {
+        // Keys saturate near the i64 limits: no overflow, and the same answers.
+        let pts = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1e300, 1.0),
+            Vec2::new(-1e300, -1e300),
+            Vec2::new(1e19, 1e19),
+            Vec2::new(1e19 + 4096.0, 1e19),
+            Vec2::new(f64::MAX, -f64::MAX),
+        ];
+        let queries = [
+            (Vec2::new(0.0, 0.0), 1e21),
+            (Vec2::new(0.0, 0.0), 1e300),
+            (Vec2::new(0.0, 0.0), f64::MAX),
+            (Vec2::new(1e19, 1e19), 5000.0),
+            (Vec2::new(-1e300, 0.0), 3.0),
+            (Vec2::new(5.0, -3.0), 10.0),
+        ];
+        assert_matches_brute_force(&pts, 3.0, &queries);
+        assert_matches_brute_force(&pts[..2], 200.0, &queries);
+        assert_matches_brute_force(&pts[3..5], 3.0, &queries);
     }
 
     #[test]
