@@ -13,11 +13,15 @@
 #   the symmetry of identical agents;
 # - deadlock resolution that acts sooner (no progress over 2 s instead of 3), raises the
 #   safety distance by 1 m instead of 0.4 and holds it for 6 s: enough for the agent that
-#   gives way to leave a passage mouth free.
+#   gives way to leave a passage mouth free;
+# - an imagined game on 0.15 s steps (plan_dt), so that its 20 steps look 3 s ahead: far
+#   enough to see that stepping into a side passage lets the other through (2 s could
+#   not: turning and clearing the passage takes longer).
 # Tuned on random configurations of seeds 100-139 (`ipgsim eval hallway_standard --mix ipg
-# --agents 2 --seeds 100..140`, the same for t_intersection), never on seeds 0-19, which
-# give the figures of docs/results.md: 38/40 and 34/40 episodes succeed with this
-# profile, 34/40 and 33/40 with adaptive safety switched off.
+# --agents 2 --seeds 100..140`, the same for t_intersection) and of three agents, seeds
+# 100-199, never on seeds 0-19 or 0-99, which give the figures of docs/results.md. On the
+# tuning seeds: hallway 39/40, T 36/40, three agents 100/100 (38/40, 32/40 and 87/100
+# with the game on the scene's 0.1 s steps).
 description: cooperative interactive agent (imagined potential game)
 radius: 0.35
 dynamics: unicycle
@@ -30,6 +34,7 @@ goal_tolerance: 0.2
 planner:
   type: ipg
   horizon: 20
+  plan_dt: 0.15          # s, the imagined game's step (the scene's dt is 0.1)
   neighbours: 3
   goal_weights: [0.05, 0.05, 0.0, 0.0]
   terminal_weights: [1.0, 1.0, 0.0, 0.5]

@@ -25,6 +25,8 @@ fn bad_parameters_name_their_field() {
             "{type: ipg, neighbours: 100}",
             "agents[0].planner.neighbours",
         ),
+        ("{type: ipg, plan_dt: 0}", "agents[0].planner.plan_dt"),
+        ("{type: ipg, plan_dt: -0.1}", "agents[0].planner.plan_dt"),
         (
             "{type: ipg, safety_weight: -1}",
             "agents[0].planner.safety_weight",
@@ -117,7 +119,8 @@ fn ipg_episodes_are_identical_at_one_and_two_threads() {
             })
     };
     let one = run(1);
-    assert_eq!(one.len(), 150 * 2 * 4);
+    // Well into the interaction (the episode may end before max_steps).
+    assert!(one.len() >= 100 * 2 * 4, "{} steps", one.len() / 8);
     assert_eq!(one, run(2));
 }
 

@@ -71,9 +71,13 @@ fn d_solver() -> Settings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IpgConfig {
-    /// Planning horizon (steps of the scene's dt). Default 20 (2 s at dt = 0.1).
+    /// Planning horizon (steps of `plan_dt`). Default 20 (2 s at dt = 0.1).
     #[serde(default = "d_horizon")]
     pub horizon: usize,
+    /// Time step of the imagined game (s); the first control is applied for the scene's
+    /// dt. Default: the scene's dt. A coarser step looks further ahead at the same cost.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_dt: Option<f64>,
     /// How many nearest observed agents join the imagined game. Default 3.
     #[serde(default = "d_neighbours")]
     pub neighbours: usize,
@@ -391,6 +395,9 @@ impl IpgConfig {
                 "horizon",
                 format!("must be in 1..=1000 (got {})", self.horizon),
             ));
+        }
+        if let Some(dt) = self.plan_dt {
+            positive("plan_dt", dt)?;
         }
         if self.neighbours > 16 {
             return Err(err(
@@ -732,7 +739,7 @@ impl IpgPlanner {
         }
         let b = obs.map.boundary;
         let game = Game {
-            dt: obs.dt,
+            dt: cfg.plan_dt.unwrap_or(obs.dt),
             agents,
             pair_weight: cfg.safety_weight,
             safety_distance: d_safe,
