@@ -1,6 +1,6 @@
 # IPG in the standard hallway (see hallway_standard.yaml for the map): a 2 m long passage only 1.2 m wide between two open halls.
 # With agents of radius 0.35 m (0.7 m wide) only one fits in the corridor at a time,
-# so two agents meeting head-on must have one back out and yield.
+# so two agents meeting head-on must have one wait or back out and yield.
 #
 #   y = 2.5 +------------------------------------------+
 #           |  west hall   |######## wall ########|  east hall   |
@@ -11,7 +11,7 @@
 #   y =-2.5 +------------------------------------------+
 #         x = -7        x = -1               x = 1            x = 7
 name: ipg_hallway
-description: two IPG agents head-on in the standard hallway; one must back out and yield
+description: two IPG agents head-on in the standard hallway; one must wait or back out and yield
 dt: 0.1                 # s
 max_steps: 600
 seed: 0

@@ -77,11 +77,23 @@ fn ground_given(track: &[(f64, f64, f64, f64)]) -> f64 {
 fn two_ipg_agents_head_on_in_the_standard_hallway() {
     let (scene, sim, track) = run("ipg_hallway");
     assert_all_arrive_safely("ipg_hallway", &scene, &sim);
-    // Only one fits in the passage: one of them must back out or step aside.
-    let given: Vec<f64> = track.iter().map(|t| ground_given(t)).collect();
+    // Only one fits in the passage (|x| < 1 m): one of them must wait in its hall or back
+    // out until the other is through. Track entries are per step until arrival.
+    let inside = |t: &[(f64, f64, f64, f64)]| -> Vec<bool> {
+        t.iter().map(|&(_, _, x, _)| x.abs() < 1.0).collect()
+    };
+    let (a, b) = (inside(&track[0]), inside(&track[1]));
     assert!(
-        given.iter().any(|&g| g > 0.5),
-        "nobody yielded: ground given {given:?}"
+        a.contains(&true) && b.contains(&true),
+        "both cross the passage"
+    );
+    let shared: Vec<usize> = (0..a.len().min(b.len()))
+        .filter(|&k| a[k] && b[k])
+        .collect();
+    assert!(
+        shared.is_empty(),
+        "both in the passage at steps {shared:?}; ground given {:?}",
+        track.iter().map(|t| ground_given(t)).collect::<Vec<_>>()
     );
 }
 
