@@ -76,6 +76,8 @@ pub struct IpgConfig {
     pub horizon: usize,
     /// Time step of the imagined game (s); the first control is applied for the scene's
     /// dt. Default: the scene's dt. A coarser step looks further ahead at the same cost.
+    /// The previous plan, shifted by one of its steps, still warm-starts the next solve
+    /// (only a starting point: near enough when the two steps are close).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan_dt: Option<f64>,
     /// How many nearest observed agents join the imagined game. Default 3.

@@ -32,7 +32,7 @@ pub enum SolveError {
 /// `refine`: iterative refinement of the KKT solves, clarabel's default. These systems are
 /// tiny and well scaled (`P = 2I`, unit line normals), and clarabel judges convergence from
 /// its own residuals, not from the refined solves: without refinement a crowd solve takes
-/// the same iterations at four fifths of the time (dense Circle: 15.2 -> 12.1 ms per step),
+/// the same iterations at four fifths of the time (dense Circle: 15.0 -> 11.8 ms per step),
 /// and a solve that then ends short of the full tolerances is repeated with it.
 fn settings(refine: bool) -> DefaultSettings<f64> {
     DefaultSettings {
