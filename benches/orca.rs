@@ -13,6 +13,7 @@
 use std::time::Instant;
 
 use ipgsim::Scene;
+use ipgsim::sim::EndReason;
 
 fn circle(n: usize, solver: &str) -> Scene {
     let r = 200.0 * n as f64 / 250.0;
@@ -33,13 +34,21 @@ fn circle(n: usize, solver: &str) -> Scene {
     Scene::from_yaml(&text, "circle.yaml", Some(&dir)).expect("bench scene")
 }
 
-fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize, repeat: usize) -> f64 {
+/// The median ms per step, and how the last run ended: steps taken, end reason (if any).
+fn median_step_ms(
+    scene: &Scene,
+    threads: usize,
+    skip: usize,
+    count: usize,
+    repeat: usize,
+) -> (f64, u64, Option<EndReason>) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
         let mut times = Vec::new();
+        let mut end = (0, None);
         for _ in 0..repeat.max(1) {
             let mut sim = scene.simulation().unwrap();
             for _ in 0..skip {
@@ -52,9 +61,10 @@ fn median_step_ms(scene: &Scene, threads: usize, skip: usize, count: usize, repe
                 }
                 times.push(t.elapsed().as_secs_f64() * 1e3);
             }
+            end = (sim.world().step, sim.end_reason());
         }
         times.sort_by(f64::total_cmp);
-        times[times.len() / 2]
+        (times[times.len() / 2], end.0, end.1)
     })
 }
 
@@ -99,20 +109,24 @@ fn main() {
             } else {
                 steps
             };
-            let ms = |t: usize| {
+            // How an episode run ended (the same at any thread count).
+            let mut ended = None;
+            let mut ms = |t: usize| {
                 if wanted(&tags(t)) {
-                    format!("{:8.3} ms", median_step_ms(&scene, t, skip, count, repeat))
+                    let (median, steps, end) = median_step_ms(&scene, t, skip, count, repeat);
+                    ended = Some((steps, end));
+                    format!("{median:8.3} ms")
                 } else {
                     format!("{:>8}   ", "-")
                 }
             };
             let (one, two) = (ms(1), ms(2));
-            let note = if phase == "episode" {
-                let mut sim = scene.simulation().unwrap();
-                let end = sim.run(|_| {});
-                format!("  ({} steps, {})", sim.world().step, end.name())
-            } else {
-                String::new()
+            let note = match ended {
+                Some((steps, end)) if phase == "episode" => format!(
+                    "  ({steps} steps, {})",
+                    end.map_or("not ended", EndReason::name)
+                ),
+                _ => String::new(),
             };
             println!("{solver:>8} N={n:>5} {phase:<9} {one} (1 thread) {two} (2 threads){note}");
         }
