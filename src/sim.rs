@@ -426,7 +426,7 @@ impl Simulation {
             .enumerate()
             // Perception buffers per rayon job, reused across its agents.
             .map_init(
-                || (Vec::new(), Vec::new()),
+                || (Vec::<(u64, usize)>::new(), Vec::new()),
                 |(seen, others), (i, (planner, &start))| {
                     if world.status[i] != AgentStatus::Active {
                         return None;
@@ -704,7 +704,7 @@ fn observe_into(
     i: usize,
     limit: usize,
     start: f64,
-    seen: &mut Vec<(f64, usize)>,
+    seen: &mut Vec<(u64, usize)>,
     out: &mut Vec<ObservedAgent>,
 ) -> f64 {
     let me = &w.agents[i];
@@ -724,20 +724,23 @@ fn observe_into(
     } else {
         start.max(per.range / 16.0).min(per.range)
     };
+    // Squared distances throughout: one square root per search instead of one per point.
+    let behind_sq = per.behind_radius * per.behind_radius;
     loop {
         seen.clear();
-        snap.grid.for_each_within(p, radius, |j, d| {
+        snap.grid.for_each_within_sq(p, radius, |j, d2| {
             if j == i || !w.status[j].is_present() {
                 return;
             }
             let q = w.states[j].position();
-            if per.rear_occlusion && d > per.behind_radius && (q - p).dot(&heading) < 0.0 {
+            if per.rear_occlusion && d2 > behind_sq && (q - p).dot(&heading) < 0.0 {
                 return;
             }
             if check_sight && !w.map.line_of_sight(p, q) {
                 return;
             }
-            seen.push((d, j));
+            // Non-negative floats order as their bit patterns: an integer key.
+            seen.push((d2.to_bits(), j));
         });
         if seen.len() >= limit || radius >= per.range {
             break;
@@ -745,13 +748,14 @@ fn observe_into(
         radius = (2.0 * radius).min(per.range);
     }
     // Ids are unique, so this order is total and an unstable sort gives the stable result.
-    let nearest = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-    if limit < seen.len() {
-        // Select the `limit` nearest first, so that only they are sorted.
-        seen.select_nth_unstable_by(limit, nearest);
+    if limit < seen.len() && seen.len() > 32 {
+        // Select the `limit` nearest first, so that only they are sorted (a short list
+        // is quicker sorted whole).
+        seen.select_nth_unstable(limit);
         seen.truncate(limit);
     }
-    seen.sort_unstable_by(nearest);
+    seen.sort_unstable();
+    seen.truncate(limit);
     out.clear();
     out.extend(seen.iter().map(|&(_, j)| ObservedAgent {
         id: w.agents[j].id,
@@ -762,7 +766,7 @@ fn observe_into(
         is_static: w.status[j] != AgentStatus::Active,
     }));
     match seen.get(limit.wrapping_sub(1)) {
-        Some(&(d, _)) if limit != usize::MAX => 1.25 * d,
+        Some(&(d2, _)) if limit != usize::MAX => 1.25 * f64::from_bits(d2).sqrt(),
         _ => f64::NAN,
     }
 }

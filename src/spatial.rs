@@ -134,7 +134,7 @@ impl SpatialGrid {
         // The square root only for points that can pass: a squared distance above this
         // cannot have a distance <= radius (the margin is far above rounding).
         let reject = radius * radius * (1.0 + 1e-12);
-        let mut visit = |e: &Entry| {
+        self.scan(center, radius, |e| {
             let d2 = (e.point - center).norm_squared();
             if d2 <= reject {
                 let d = d2.sqrt(); // = norm(), which is the root of norm_squared()
@@ -142,7 +142,27 @@ impl SpatialGrid {
                     f(e.index, d);
                 }
             }
-        };
+        });
+    }
+
+    /// Calls `f(index, squared distance)` for every point whose squared distance from
+    /// `center` is at most `radius * radius`: the same points as [`Self::for_each_within`]
+    /// but for rounding at the rim, without a square root per point (k-nearest searches
+    /// rank by squared distance, as RVO2's does).
+    pub fn for_each_within_sq(&self, center: Vec2, radius: f64, mut f: impl FnMut(usize, f64)) {
+        let r2 = radius * radius;
+        self.scan(center, radius, |e| {
+            let d2 = (e.point - center).norm_squared();
+            if d2 <= r2 {
+                f(e.index, d2);
+            }
+        });
+    }
+
+    /// Visits every entry in the cells that a disc of `radius` about `center` touches
+    /// (a superset of the points within it).
+    #[inline(always)]
+    fn scan(&self, center: Vec2, radius: f64, mut visit: impl FnMut(&Entry)) {
         if !radius.is_finite() {
             self.entries.iter().for_each(visit);
             return;
@@ -206,6 +226,16 @@ mod tests {
                 .filter(|&i| (pts[i] - c).norm() <= r)
                 .collect();
             assert_eq!(got, want, "query at {c:?} radius {r}");
+            let mut got_sq = Vec::new();
+            grid.for_each_within_sq(c, r, |i, d2| {
+                assert_eq!(d2, (pts[i] - c).norm_squared());
+                got_sq.push(i);
+            });
+            got_sq.sort();
+            let want_sq: Vec<usize> = (0..pts.len())
+                .filter(|&i| (pts[i] - c).norm_squared() <= r * r)
+                .collect();
+            assert_eq!(got_sq, want_sq, "squared query at {c:?} radius {r}");
         }
     }
 
