@@ -74,6 +74,28 @@ impl VariantSummary {
             count as f64 / self.episodes as f64
         }
     }
+
+    /// The 95% Wilson score interval of the rate `count / episodes`.
+    pub fn interval(&self, count: usize) -> (f64, f64) {
+        wilson_interval(count, self.episodes)
+    }
+}
+
+/// The 95% Wilson score interval `(low, high)` of a rate of `k` successes in `n` trials
+/// (NaN for `n = 0`). Unlike the normal approximation it stays inside [0, 1] and is not
+/// empty at 0 or `n` successes: 20/20 gives 84-100%, 17/20 gives 64-95%.
+pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    const Z: f64 = 1.959_963_984_540_054; // two-sided 95% normal quantile
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z * Z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = Z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 /// One row per variant in `order`, from the records (sorted by variant and seed).
@@ -133,6 +155,9 @@ pub fn csv(rows: &[VariantSummary]) -> String {
         head.push(format!("{m}_mean"));
         head.push(format!("{m}_std"));
     }
+    // Appended, so that the columns before keep their positions.
+    head.push("success_ci95_low".into());
+    head.push("success_ci95_high".into());
     let mut out = head.join(",") + "\n";
     for r in rows {
         let mut cells = vec![
@@ -151,6 +176,9 @@ pub fn csv(rows: &[VariantSummary]) -> String {
             cells.push(num(s.mean, 4));
             cells.push(num(s.std, 4));
         }
+        let (lo, hi) = r.interval(r.success);
+        cells.push(num(lo, 4));
+        cells.push(num(hi, 4));
         out += &(cells.join(",") + "\n");
     }
     out
@@ -200,16 +228,19 @@ pub fn markdown(
         scene.settings.max_steps,
         scene.settings.dt
     );
-    s += "## Episodes\n\nAn episode is a success when every agent reaches its goal, a collision when any agent collides, a timeout otherwise.\n\n";
-    s += "| variant | episodes | success | collision | timeout | agents reached |\n|---|---:|---:|---:|---:|---:|\n";
+    s += "## Episodes\n\nAn episode is a success when every agent reaches its goal, a collision when any agent collides, a timeout otherwise. The interval is the 95% Wilson score interval of the success rate: two variants whose intervals overlap widely are not shown to differ by these seeds.\n\n";
+    s += "| variant | episodes | success | success 95% interval | collision | timeout | agents reached |\n|---|---:|---:|---:|---:|---:|---:|\n";
     for r in rows {
+        let (lo, hi) = r.interval(r.success);
         s += &format!(
-            "| {} | {} | {}/{} ({}) | {}/{} ({}) | {}/{} ({}) | {}/{} |\n",
+            "| {} | {} | {}/{} ({}) | {}-{} | {}/{} ({}) | {}/{} ({}) | {}/{} |\n",
             r.variant,
             r.episodes,
             r.success,
             r.episodes,
             pct(r.rate(r.success)),
+            pct(lo).trim_end_matches('%'),
+            pct(hi),
             r.collision,
             r.episodes,
             pct(r.rate(r.collision)),
@@ -359,4 +390,30 @@ pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
     }
     s += "</svg>\n";
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wilson_interval;
+
+    #[test]
+    fn wilson_interval_matches_hand_computed_values() {
+        // (k, n, low, high), from the closed form evaluated by hand to 4 places.
+        for (k, n, lo, hi) in [
+            (17, 20, 0.6396, 0.9476),
+            (19, 20, 0.7639, 0.9911),
+            (20, 20, 0.8389, 1.0),
+            (0, 20, 0.0, 0.1611),
+            (98, 100, 0.9300, 0.9945),
+        ] {
+            let (l, h) = wilson_interval(k, n);
+            assert!(
+                (l - lo).abs() < 1e-4 && (h - hi).abs() < 1e-4,
+                "{k}/{n}: {l} {h}"
+            );
+            let p = k as f64 / n as f64;
+            assert!(l <= p && p <= h);
+        }
+        assert!(wilson_interval(0, 0).0.is_nan());
+    }
 }
