@@ -231,6 +231,29 @@ fn eval_streams_resumes_and_summarises() {
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "header + one row per mix:\n{csv}");
     assert!(csv.lines().nth(1).unwrap().starts_with("\"blind\",3,"));
+    // Each row's last two cells are the 95% interval of its own success count.
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        header[header.len() - 2..],
+        ["success_ci95_low", "success_ci95_high"]
+    );
+    for (row, summary) in csv.lines().skip(1).zip(&r.summary) {
+        let cells: Vec<&str> = row.split(',').collect();
+        let (lo, hi) = ipgsim::eval::summary::wilson_interval(summary.success, summary.episodes);
+        let cell = |k: usize| cells[cells.len() - k].parse::<f64>().unwrap();
+        assert!(
+            (cell(2) - lo).abs() < 1e-4 && (cell(1) - hi).abs() < 1e-4,
+            "{row}"
+        );
+        let rate = summary.success as f64 / summary.episodes as f64;
+        assert!(cell(2) <= rate && rate <= cell(1), "{row}");
+    }
+    let svg = std::fs::read_to_string(out.join("summary.svg")).unwrap();
+    assert_eq!(
+        svg.matches("<path").count(),
+        2,
+        "one interval whisker per mix"
+    );
     let before = csv.clone();
 
     // The same command again runs nothing and writes the same summary.

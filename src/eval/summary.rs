@@ -341,8 +341,10 @@ pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"13\">\n\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
-         <text x=\"10\" y=\"22\" font-size=\"15\" font-weight=\"bold\">{}: episode outcomes</text>\n",
-        esc(title)
+         <text x=\"10\" y=\"22\" font-size=\"15\" font-weight=\"bold\">{}: episode outcomes</text>\n\
+         <text x=\"{}\" y=\"41\">|-| success 95% interval</text>\n",
+        esc(title),
+        10.0 + 110.0 * 3.0
     );
     let parts = [
         ("success", "#2e9d4f"),
@@ -379,6 +381,20 @@ pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
                 );
             }
             x += w;
+        }
+        // The success rate's 95% interval: a whisker across the success share's end.
+        let (lo, hi) = r.interval(r.success);
+        if lo.is_finite() && hi.is_finite() {
+            let (x0, x1, ym) = (label_w + bar_w * lo, label_w + bar_w * hi, y + row_h / 2.0);
+            s += &format!(
+                "<path d=\"M{x0:.1} {:.1}V{:.1}M{x0:.1} {ym:.1}H{x1:.1}M{x1:.1} {:.1}V{:.1}\" stroke=\"black\" stroke-width=\"1.5\" fill=\"none\"><title>success 95% interval {:.0}-{:.0}%</title></path>\n",
+                ym - 5.0,
+                ym + 5.0,
+                ym - 5.0,
+                ym + 5.0,
+                100.0 * lo,
+                100.0 * hi
+            );
         }
         s += &format!(
             "<text x=\"{}\" y=\"{}\">{} / {}</text>\n",
