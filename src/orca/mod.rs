@@ -406,10 +406,12 @@ impl Planner for Orca {
         // them alone.
         self.neighbours.clear();
         self.statics.clear();
+        // Squared distances, as RVO2 compares them (no square root per neighbour).
+        let range_sq = self.cfg.neighbor_dist * self.cfg.neighbor_dist;
         for o in obs
             .others
             .iter()
-            .filter(|o| (o.state.position() - body.position).norm() < self.cfg.neighbor_dist)
+            .filter(|o| (o.state.position() - body.position).norm_squared() < range_sq)
             .take(self.cfg.max_neighbors)
         {
             let (list, velocity) = if o.is_static {
