@@ -69,6 +69,39 @@ pub struct Obstacles {
     pub vertices: Vec<Vertex>,
     /// Circular obstacles, treated as static agents with full responsibility.
     pub discs: Vec<(Vec2, f64)>,
+    /// Each polygon's vertex range and bounding box, so that a search can pass over
+    /// polygons out of range without testing their edges.
+    polygons: Vec<PolygonBox>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct PolygonBox {
+    vertices: std::ops::Range<usize>,
+    min: Vec2,
+    max: Vec2,
+    /// The polygon is its own box (the map boundary): from inside, its edges are as far
+    /// as the box's sides.
+    is_box: bool,
+}
+
+impl PolygonBox {
+    /// No edge of the polygon is nearer to `p` than this (m).
+    fn distance_bound(&self, p: Vec2) -> f64 {
+        let outside = Vec2::new(
+            (self.min.x - p.x).max(p.x - self.max.x).max(0.0),
+            (self.min.y - p.y).max(p.y - self.max.y).max(0.0),
+        );
+        if outside != Vec2::zeros() {
+            outside.norm()
+        } else if self.is_box {
+            (p.x - self.min.x)
+                .min(self.max.x - p.x)
+                .min(p.y - self.min.y)
+                .min(self.max.y - p.y)
+        } else {
+            0.0
+        }
+    }
 }
 
 impl Obstacles {
@@ -99,6 +132,9 @@ impl Obstacles {
                 Vec2::new(x1, y1),
                 Vec2::new(x1, y0),
             ]);
+            if let Some(last) = o.polygons.last_mut() {
+                last.is_box = true;
+            }
         }
         o
     }
@@ -111,6 +147,16 @@ impl Obstacles {
             return;
         }
         let base = self.vertices.len();
+        let (min, max) = points.iter().fold(
+            (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        );
+        self.polygons.push(PolygonBox {
+            vertices: base..base + n,
+            min,
+            max,
+            is_box: false,
+        });
         for (i, &p) in points.iter().enumerate() {
             let next = points[(i + 1) % n];
             let prev = points[(i + n - 1) % n];
@@ -160,7 +206,15 @@ pub fn obstacle_neighbours(
 ) {
     out.clear();
     let range_sq = range * range;
-    for (i, v) in obstacles.vertices.iter().enumerate() {
+    // Whole polygons beyond the range are passed over (the margin keeps every edge the
+    // exact test could keep).
+    let edges = obstacles
+        .polygons
+        .iter()
+        .filter(|b| b.distance_bound(p).powi(2) <= range_sq * (1.0 + 1e-9))
+        .flat_map(|b| b.vertices.clone());
+    for i in edges {
+        let v = &obstacles.vertices[i];
         let q = obstacles.vertices[v.next].point;
         if left_of(v.point, q, p) >= 0.0 {
             continue; // inside or behind this edge: it cannot be seen
@@ -430,5 +484,72 @@ fn edge_line(
         (!left_foreign).then(|| offset(left_dir, left_cut))
     } else {
         (!right_foreign).then(|| offset(-right_dir, right_cut))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `obstacle_neighbours` without the polygon boxes: every edge tested.
+    fn every_edge(obstacles: &Obstacles, p: Vec2, range: f64) -> Vec<(f64, usize)> {
+        let range_sq = range * range;
+        let mut out = Vec::new();
+        for (i, v) in obstacles.vertices.iter().enumerate() {
+            let q = obstacles.vertices[v.next].point;
+            if left_of(v.point, q, p) < 0.0 {
+                let d = dist_sq_point_segment(v.point, q, p);
+                if d < range_sq {
+                    out.push((d, i));
+                }
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+
+    #[test]
+    fn polygon_boxes_drop_only_edges_out_of_range() {
+        // RVO2's Blocks: four squares and a boundary, plus a segment and a triangle.
+        let mut o = Obstacles::default();
+        for (cx, cy) in [(-40.0, -40.0), (40.0, -40.0), (-40.0, 40.0), (40.0, 40.0)] {
+            o.add_polygon(&[
+                Vec2::new(cx - 10.0, cy - 10.0),
+                Vec2::new(cx + 10.0, cy - 10.0),
+                Vec2::new(cx + 10.0, cy + 10.0),
+                Vec2::new(cx - 10.0, cy + 10.0),
+            ]);
+        }
+        o.add_polygon(&[Vec2::new(0.0, -5.0), Vec2::new(3.0, 5.0)]);
+        o.add_polygon(&[
+            Vec2::new(10.0, 0.0),
+            Vec2::new(20.0, 2.0),
+            Vec2::new(12.0, 9.0),
+        ]);
+        let boundary = [
+            (-100.0, -100.0),
+            (-100.0, 100.0),
+            (100.0, 100.0),
+            (100.0, -100.0),
+        ];
+        o.add_polygon(&boundary.map(|(x, y)| Vec2::new(x, y)));
+        o.polygons.last_mut().unwrap().is_box = true;
+        let mut s = 7u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = Vec::new();
+        let mut kept = 0;
+        for _ in 0..5000 {
+            let p = Vec2::new(240.0 * next() - 120.0, 240.0 * next() - 120.0);
+            let range = 40.0 * next();
+            obstacle_neighbours(&o, p, range, &mut out);
+            assert_eq!(out, every_edge(&o, p, range), "at {p:?}, range {range}");
+            kept += out.len();
+        }
+        assert!(kept > 1000, "the check saw edges in range ({kept})");
     }
 }
