@@ -208,11 +208,14 @@ pub fn obstacle_neighbours(
     let range_sq = range * range;
     // Whole polygons beyond the range are passed over (the margin keeps every edge the
     // exact test could keep).
+    // Vertices pushed without `add_polygon` have no box: they are all tested.
+    let boxed = obstacles.polygons.last().map_or(0, |b| b.vertices.end);
     let edges = obstacles
         .polygons
         .iter()
         .filter(|b| b.distance_bound(p).powi(2) <= range_sq * (1.0 + 1e-9))
-        .flat_map(|b| b.vertices.clone());
+        .flat_map(|b| b.vertices.clone())
+        .chain(boxed..obstacles.vertices.len());
     for i in edges {
         let v = &obstacles.vertices[i];
         let q = obstacles.vertices[v.next].point;
@@ -534,6 +537,17 @@ mod tests {
         ];
         o.add_polygon(&boundary.map(|(x, y)| Vec2::new(x, y)));
         o.polygons.last_mut().unwrap().is_box = true;
+        // A chain pushed by hand, without a box, is still searched.
+        let first = o.vertices.len();
+        for (k, (x, y)) in [(60.0, 0.0), (70.0, 5.0)].into_iter().enumerate() {
+            o.vertices.push(Vertex {
+                point: Vec2::new(x, y),
+                unit_dir: Vec2::zeros(),
+                next: first + 1 - k,
+                prev: first + 1 - k,
+                convex: true,
+            });
+        }
         let mut s = 7u64;
         let mut next = || {
             s = s
