@@ -341,10 +341,8 @@ pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"13\">\n\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
-         <text x=\"10\" y=\"22\" font-size=\"15\" font-weight=\"bold\">{}: episode outcomes</text>\n\
-         <text x=\"{}\" y=\"41\">|-| success 95% interval</text>\n",
-        esc(title),
-        10.0 + 110.0 * 3.0
+         <text x=\"10\" y=\"22\" font-size=\"15\" font-weight=\"bold\">{}: episode outcomes</text>\n",
+        esc(title)
     );
     let parts = [
         ("success", "#2e9d4f"),
@@ -358,6 +356,11 @@ pub fn svg(title: &str, rows: &[VariantSummary]) -> String {
             x + 16.0
         );
     }
+    // The whisker's legend, after the colours'.
+    s += &format!(
+        "<text x=\"{}\" y=\"41\">|-| success 95% interval</text>\n",
+        10.0 + 110.0 * parts.len() as f64
+    );
     for (i, r) in rows.iter().enumerate() {
         let y = top + row_h * i as f64;
         s += &format!(
