@@ -14,14 +14,21 @@
 # - deadlock resolution that acts sooner (no progress over 2 s instead of 3), raises the
 #   safety distance by 1 m instead of 0.4 and holds it for 6 s: enough for the agent that
 #   gives way to leave a passage mouth free;
-# - an imagined game on 0.15 s steps (plan_dt), so that its 20 steps look 3 s ahead: far
-#   enough to see that stepping into a side passage lets the other through (2 s could
-#   not: turning and clearing the passage takes longer).
-# Tuned on random configurations of seeds 100-139 (`ipgsim eval hallway_standard --mix ipg
-# --agents 2 --seeds 100..140`, the same for t_intersection) and of three agents, seeds
-# 100-199, never on seeds 0-19 or 0-99, which give the figures of docs/results.md. On the
-# tuning seeds: hallway 39/40, T 36/40, three agents 100/100 (38/40, 32/40 and 87/100
-# with the game on the scene's 0.1 s steps).
+# - an imagined game of 30 steps of 0.2 s (plan_dt), looking 6 s ahead: far enough to
+#   see that stepping into a side passage lets the other through (2 s could not: turning
+#   and clearing the passage takes longer), and, at a T-junction, that the agent that
+#   came out first and drives on into the arm the other is bound for only blocks it
+#   (it has to back out the way it came, as in the paper's Fig. 2).
+# Tuned on random configurations of seeds 100-299, never on seeds 0-19 or 0-99, which give
+# the figures of docs/results.md (`ipgsim eval t_intersection --mix ipg --agents 2 --seeds
+# 100..300`, `ipgsim eval hallway_standard --mix ipg --agents 2 --seeds 100..200`, and the
+# same with `--agents 3`). There, by lookahead:
+#   20 x 0.1 s:           T 32/40, hallway 38/40, three agents  87/100 (seeds 100-139/199)
+#   20 x 0.15 s (3 s):    T 182/200, hallway 99/100, three agents 100/100
+#   30 x 0.15 s (4.5 s):  T 184/200, hallway 98/100, three agents  98/100
+#   40 x 0.15 s (6 s):    T 191/200, hallway 98/100, three agents  99/100
+#   20 x 0.3 s (6 s):     T 184/200, hallway 98/100, three agents  99/100
+#   30 x 0.2 s (6 s):     T 192/200, hallway 100/100, three agents 99/100 (this profile)
 description: cooperative interactive agent (imagined potential game)
 radius: 0.35
 dynamics: unicycle
@@ -33,8 +40,8 @@ limits:
 goal_tolerance: 0.2
 planner:
   type: ipg
-  horizon: 20
-  plan_dt: 0.15          # s, the imagined game's step (the scene's dt is 0.1)
+  horizon: 30
+  plan_dt: 0.2           # s, the imagined game's step (the scene's dt is 0.1)
   neighbours: 3
   goal_weights: [0.05, 0.05, 0.0, 0.0]
   terminal_weights: [1.0, 1.0, 0.0, 0.5]

@@ -156,9 +156,13 @@ fn ipg_plans_carry_trajectories_predictions_and_diagnostics() {
             && !p.predictions.is_empty()
         {
             seen = true;
-            assert_eq!(p.trajectory.len(), 21, "horizon 20 plus the start");
+            assert_eq!(
+                p.trajectory.len(),
+                31,
+                "the profile's horizon of 30 plus the start"
+            );
             assert_eq!(p.predictions[0].agent, AgentId(1));
-            assert_eq!(p.predictions[0].states.len(), 21);
+            assert_eq!(p.predictions[0].states.len(), 31);
             for key in ["cost", "Q_term", "D_term", "iterations", "d_safe"] {
                 assert!(p.diagnostic(key).is_some_and(f64::is_finite), "{key}");
             }
