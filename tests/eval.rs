@@ -359,7 +359,17 @@ fn metrics_of_known_episodes() {
     for rec in records(&out2) {
         assert!(rec.agents.iter().all(|a| a.outcome == Outcome::Collided));
         assert!(rec.agents[0].min_agent_clearance.unwrap() <= 0.0);
+        // Both walk into each other.
+        for a in &rec.agents {
+            assert!(a.impact_speed.unwrap() > 0.05, "{:?}", a.impact_speed);
+        }
     }
+    assert!(r.markdown.contains("| struck another |"), "{}", r.markdown);
+    assert!(
+        r.markdown.contains("| blind | blind | 6 | 0 | 6 | 0 | 6 |"),
+        "{}",
+        r.markdown
+    );
 }
 
 #[test]

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::Vec2;
 use crate::scene::Scene;
-use crate::sim::{AgentStatus, Outcome, Simulation};
+use crate::sim::{AgentStatus, EventKind, Outcome, Simulation};
 
 /// Thresholds of the metrics. Defaults are documented in `docs/metrics.md`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +96,12 @@ pub struct AgentResult {
     /// Root mean square of the jerk (m/s^3) while active.
     pub jerk_rms: Option<f64>,
     pub planner_errors: u64,
+    /// At the agent's first collision with another agent: its speed toward that agent
+    /// (m/s) in the state that shows the contact. Above `stall_speed` it drove into the
+    /// other; at or below, it stood or was moving away, and the other ran into it. None
+    /// without a collision with an agent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact_speed: Option<f64>,
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -151,6 +157,7 @@ pub fn agent_results(
                     jerks += 1;
                 }
             }
+            let impact_speed = impact_speed(sim, track, i);
             let start = samples.first().map_or(Vec2::zeros(), |s| s.position);
             let route_length = route_length(scene, start, a.spec.goal.position(), a.spec.radius);
             let outcome = sim.outcome(a.spec.id);
@@ -175,9 +182,30 @@ pub fn agent_results(
                 deadlock_time: stuck_steps as f64 * dt,
                 jerk_rms: (jerks > 0).then(|| (jerk2 / jerks as f64).sqrt()),
                 planner_errors: m.planner_errors,
+                impact_speed,
             }
         })
         .collect()
+}
+
+/// Agent `i`'s speed toward the other agent of its first agent collision, from the
+/// recorded states of the step that detected it.
+fn impact_speed(sim: &Simulation, track: &Track, i: usize) -> Option<f64> {
+    let e = sim
+        .events()
+        .iter()
+        .find(|e| e.kind == EventKind::AgentCollision && e.agents.iter().any(|a| a.0 == i))?;
+    let j = e.agents.iter().find(|a| a.0 != i)?.0;
+    let row = track.rows.get(usize::try_from(e.step).ok()?)?;
+    let (me, other) = (row.get(i)?, row.get(j)?);
+    let towards = other.position - me.position;
+    let d = towards.norm();
+    // Coincident centres give no direction: all of the speed counts.
+    Some(if d > 0.0 {
+        me.velocity.dot(&towards) / d
+    } else {
+        me.velocity.norm()
+    })
 }
 
 /// Length of the shortest route around obstacles for a body of radius `r` (m).
@@ -190,4 +218,41 @@ fn route_length(scene: &Scene, start: Vec2, goal: Vec2, r: f64) -> f64 {
         at = p;
     }
     len
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A blind walker runs into an agent that stands on its goal: the walker struck it,
+    /// the stander did not.
+    #[test]
+    fn impact_speed_tells_who_ran_into_whom() {
+        let yaml = "name: s\non_collision: stop\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {name: walker, profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n  - {name: stander, profile: blind, start: {position: [1, 0]}, goal: {position: [1, 0]}}\n";
+        let scene = Scene::from_yaml(yaml, "s.yaml", None).unwrap();
+        let mut sim = scene.simulation().unwrap();
+        let mut track = Track::default();
+        track.record(&sim);
+        sim.run(|s| track.record(s));
+        let r = agent_results(
+            &scene,
+            &sim,
+            &track,
+            &[None, None],
+            &MetricSettings::default(),
+        );
+        assert_eq!(r[0].outcome, Outcome::Collided);
+        let (walker, stander) = (r[0].impact_speed.unwrap(), r[1].impact_speed.unwrap());
+        assert!(walker > 0.5, "the walker drove on at {walker} m/s");
+        assert!(stander.abs() < 1e-12, "the stander stood: {stander} m/s");
+        // Without a collision there is no impact speed.
+        let alone = "name: a\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n";
+        let scene = Scene::from_yaml(alone, "a.yaml", None).unwrap();
+        let mut sim = scene.simulation().unwrap();
+        let mut track = Track::default();
+        track.record(&sim);
+        sim.run(|s| track.record(s));
+        let r = agent_results(&scene, &sim, &track, &[None], &MetricSettings::default());
+        assert_eq!(r[0].impact_speed, None);
+    }
 }

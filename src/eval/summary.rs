@@ -273,9 +273,10 @@ pub fn markdown(
         }
         s += "\n";
     }
-    s += "\n## Agents by profile\n\n| variant | profile | agents | reached | collided | timeout |\n|---|---|---:|---:|---:|---:|\n";
+    s += "\n## Agents by profile\n\nAn agent *struck* another when, at its first collision with an agent, it was moving toward that agent faster than the stall speed (`impact_speed`, docs/metrics.md); the others of that column stood or were moving away.\n\n| variant | profile | agents | reached | collided | timeout | struck another |\n|---|---|---:|---:|---:|---:|---:|\n";
     for r in rows {
-        let mut by: BTreeMap<String, [usize; 3]> = BTreeMap::new();
+        // reached, collided, timeout, struck another
+        let mut by: BTreeMap<String, [usize; 4]> = BTreeMap::new();
         for rec in records.iter().filter(|x| x.variant == r.variant) {
             for a in &rec.agents {
                 // Profiles read from files are absolute paths: show their names.
@@ -290,17 +291,21 @@ pub fn markdown(
                     Outcome::Collided => 1,
                     Outcome::Timeout => 2,
                 }] += 1;
+                if a.impact_speed.is_some_and(|v| v > opts.metrics.stall_speed) {
+                    c[3] += 1;
+                }
             }
         }
         for (p, c) in by {
             s += &format!(
-                "| {} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
                 r.variant,
                 p,
-                c.iter().sum::<usize>(),
+                c[..3].iter().sum::<usize>(),
                 c[0],
                 c[1],
-                c[2]
+                c[2],
+                c[3]
             );
         }
     }
