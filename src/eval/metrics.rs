@@ -224,35 +224,33 @@ fn route_length(scene: &Scene, start: Vec2, goal: Vec2, r: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// A blind walker runs into an agent that stands on its goal: the walker struck it,
-    /// the stander did not.
-    #[test]
-    fn impact_speed_tells_who_ran_into_whom() {
-        let yaml = "name: s\non_collision: stop\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {name: walker, profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n  - {name: stander, profile: blind, start: {position: [1, 0]}, goal: {position: [1, 0]}}\n";
+    /// Every agent's result of one episode of the scene `yaml`, without solo runs.
+    fn results_of(yaml: &str) -> Vec<AgentResult> {
         let scene = Scene::from_yaml(yaml, "s.yaml", None).unwrap();
         let mut sim = scene.simulation().unwrap();
         let mut track = Track::default();
         track.record(&sim);
         sim.run(|s| track.record(s));
-        let r = agent_results(
-            &scene,
-            &sim,
-            &track,
-            &[None, None],
-            &MetricSettings::default(),
+        let alone = vec![None; scene.agents.len()];
+        agent_results(&scene, &sim, &track, &alone, &MetricSettings::default())
+    }
+
+    /// A blind walker runs into an agent that stands on its goal: the walker struck it,
+    /// the stander did not.
+    #[test]
+    fn impact_speed_tells_who_ran_into_whom() {
+        let r = results_of(
+            "name: s\non_collision: stop\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {name: walker, profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n  - {name: stander, profile: blind, start: {position: [1, 0]}, goal: {position: [1, 0]}}\n",
         );
         assert_eq!(r[0].outcome, Outcome::Collided);
         let (walker, stander) = (r[0].impact_speed.unwrap(), r[1].impact_speed.unwrap());
         assert!(walker > 0.5, "the walker drove on at {walker} m/s");
         assert!(stander.abs() < 1e-12, "the stander stood: {stander} m/s");
         // Without a collision there is no impact speed.
-        let alone = "name: a\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n";
-        let scene = Scene::from_yaml(alone, "a.yaml", None).unwrap();
-        let mut sim = scene.simulation().unwrap();
-        let mut track = Track::default();
-        track.record(&sim);
-        sim.run(|s| track.record(s));
-        let r = agent_results(&scene, &sim, &track, &[None], &MetricSettings::default());
+        let r = results_of(
+            "name: a\nboundary: {min: [-5, -2], max: [5, 2]}\nagents:\n  - {profile: blind, start: {position: [-3, 0]}, goal: {position: [4, 0]}}\n",
+        );
+        assert_eq!(r[0].outcome, Outcome::Reached);
         assert_eq!(r[0].impact_speed, None);
     }
 }
