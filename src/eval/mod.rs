@@ -168,6 +168,10 @@ fn fnv(parts: &[&str]) -> String {
     format!("{h:016x}")
 }
 
+/// The layout of an episode record: changed whenever a record gains or changes a field,
+/// so that resuming never mixes lines that lack it (2: `impact_speed`).
+const RECORD_FORMAT: &str = "2";
+
 fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> {
     let yaml = scene.file.to_yaml()?;
     let mut profiles: BTreeSet<String> = opts.mixes.iter().flatten().cloned().collect();
@@ -180,7 +184,14 @@ fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> 
     let agents = format!("{:?}", opts.agents);
     let solo = opts.solo.to_string();
     let m = format!("{:?}", opts.metrics);
-    let mut parts = vec![env!("CARGO_PKG_VERSION"), &yaml, &agents, &solo, &m];
+    let mut parts = vec![
+        env!("CARGO_PKG_VERSION"),
+        RECORD_FORMAT,
+        &yaml,
+        &agents,
+        &solo,
+        &m,
+    ];
     parts.extend(profiles.iter().map(String::as_str));
     parts.extend(texts.iter().map(String::as_str));
     Ok(fnv(&parts))
