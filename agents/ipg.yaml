@@ -8,7 +8,11 @@
 #   are 10 m away and stop on them instead of drifting past;
 # - cheaper inputs and reversing (R 0.5, B 2), so that the agent that yields backs out
 #   of a passage at walking pace rather than at 0.1 m/s;
-# - stiff obstacle penalties (200), so that nobody clips a wall corner at speed;
+# - stiff obstacle penalties (800), so that nobody clips a wall corner at speed and the
+#   game itself keeps bodies off walls: with 200, agents that meet head-on at a passage
+#   swerve into its wall, and only the safety filter stops them (on seeds 100-199 with
+#   three agents and the filter off, 43/100 episodes end without a wall hit at 200,
+#   59 at 400, 88 at 800; with the filter all succeed at 400 and 800, 99 at 200);
 # - the safety distance drawn per agent from the paper's 1.2-2.0 m range, which breaks
 #   the symmetry of identical agents;
 # - deadlock resolution that acts sooner (no progress over 2 s instead of 3), raises the
@@ -28,7 +32,9 @@
 #   30 x 0.15 s (4.5 s):  T 184/200, hallway 98/100, three agents  98/100
 #   40 x 0.15 s (6 s):    T 191/200, hallway 98/100, three agents  99/100
 #   20 x 0.3 s (6 s):     T 184/200, hallway 98/100, three agents  99/100
-#   30 x 0.2 s (6 s):     T 192/200, hallway 100/100, three agents 99/100 (this profile)
+#   30 x 0.2 s (6 s):     T 192/200, hallway 100/100, three agents 99/100
+#   the same, obstacle weight 800 (this profile): T 193/200, hallway 100/100, three
+#   agents 100/100 (400: 197/200, 100/100, 100/100)
 description: cooperative interactive agent (imagined potential game)
 radius: 0.35
 dynamics: unicycle
@@ -49,7 +55,7 @@ planner:
   safety_weight: 40.0
   reverse_weight: 2.0
   safety_distance: 1.5
-  obstacle_weight: 200.0
+  obstacle_weight: 800.0
   randomize:
     safety_distance: [1.2, 2.0]
   deadlock: {window: 20, raise: 1.0, hold: 60}
