@@ -18,7 +18,7 @@ use ipgsim::sim::EndReason;
 fn circle(n: usize, solver: &str) -> Scene {
     let r = 200.0 * n as f64 / 250.0;
     let mut text = format!(
-        "name: circle{n}\ndt: 0.25\nmax_steps: 100000\non_collision: continue\nboundary: {{min: [{a}, {a}], max: [{b}, {b}]}}\nagents:\n",
+        "name: circle{n}\ndt: 0.25\nmax_steps: 100000\non_collision: continue\non_goal: continue\nboundary: {{min: [{a}, {a}], max: [{b}, {b}]}}\nagents:\n",
         a = -r - 50.0,
         b = r + 50.0
     );

@@ -1,7 +1,7 @@
 # RVO2's Blocks example: 100 holonomic ORCA agents in four 5 x 5 groups cross between four
 # square obstacles to the opposite corners (timeStep 0.25, neighborDist 15, maxNeighbors 10,
 # timeHorizon 5, timeHorizonObst 5, radius 2, maxSpeed 2). As in the example an agent counts
-# as arrived within 20 m of its group's goal; here it then leaves the scene.
+# as arrived within 20 m of its group's goal, and keeps moving as there (on_goal: continue).
 # Solver lp2d, RVO2's own: in this crowd many steps need the fallback, whose least-violation
 # velocity is often not unique; clarabel then picks another point of that set than RVO2
 # does, and its crowd jams at the crossing (6000 steps) where RVO2's clears (3933).
@@ -11,7 +11,7 @@ dt: 0.25
 max_steps: 6000
 seed: 0
 on_collision: continue
-on_goal: remove
+on_goal: continue
 boundary: {min: [-120.0, -120.0], max: [120.0, 120.0]}
 obstacles:
   - {shape: polygon, name: block_nw, vertices: [[-10.0, 40.0], [-40.0, 40.0], [-40.0, 10.0], [-10.0, 10.0]]}

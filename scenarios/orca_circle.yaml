@@ -8,7 +8,7 @@ dt: 0.25                # s (RVO2 timeStep)
 max_steps: 6000
 seed: 0
 on_collision: continue  # ORCA bodies may touch; collisions are counted, not fatal
-on_goal: stay
+on_goal: continue       # as in RVO2: arrived agents keep moving; ends when all are at their goals
 boundary: {min: [-260.0, -260.0], max: [260.0, 260.0]}
 zones:
   east: {min: [150.0, -60.0], max: [230.0, 60.0]}

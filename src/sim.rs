@@ -41,6 +41,11 @@ pub enum OnGoal {
     Stay,
     /// It leaves the scene.
     Remove,
+    /// It keeps planning and moving, as the agents of RVO2's examples do: others go on
+    /// avoiding it as a moving agent, and it may be pushed off its goal and come back. Its
+    /// arrival is recorded the first time; the episode ends at the first step at which
+    /// every active agent is at its goal (RVO2's `reachedGoal`).
+    Continue,
 }
 
 /// What happens when a planner fails (error, panic, unusable control).
@@ -153,7 +158,8 @@ pub struct Event {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EndReason {
-    /// No agent is active any more.
+    /// No agent is active any more (under `on_goal: continue`: every active agent is at
+    /// its goal).
     AllDone,
     /// A collision under `on_collision: stop`.
     Collision,
@@ -319,8 +325,8 @@ impl Simulation {
             end: None,
         };
         sim.check_collisions();
-        sim.check_goals();
-        sim.check_end(false);
+        let all_at_goal = sim.check_goals();
+        sim.check_end(false, all_at_goal);
         Ok(sim)
     }
 
@@ -512,8 +518,8 @@ impl Simulation {
         // Collisions first: an agent that arrives by crashing still crashed, even when
         // arriving removes it.
         self.check_collisions();
-        self.check_goals();
-        self.check_end(planner_failed);
+        let all_at_goal = self.check_goals();
+        self.check_end(planner_failed, all_at_goal);
         true
     }
 
@@ -525,31 +531,45 @@ impl Simulation {
         self.end.unwrap_or(EndReason::MaxSteps)
     }
 
-    fn check_goals(&mut self) {
+    /// Records arrivals; returns whether every active agent is at its goal now.
+    fn check_goals(&mut self) -> bool {
         let step = self.world.step;
+        let mut all_at_goal = true;
         for i in 0..self.world.agents.len() {
             if self.world.status[i] != AgentStatus::Active {
                 continue;
             }
             let spec = &self.world.agents[i];
             let s = &mut self.world.states[i];
-            if spec.goal.is_reached(s) {
-                s.v = 0.0;
-                self.world.status[i] = match self.settings.on_goal {
-                    OnGoal::Stay => AgentStatus::Reached,
-                    OnGoal::Remove => AgentStatus::Removed,
-                };
-                self.metrics[i].reached_step = Some(step);
-                self.events.push(Event {
-                    step,
-                    kind: EventKind::GoalReached,
-                    agents: vec![spec.id],
-                    obstacle: None,
-                    position: [s.x, s.y],
-                    message: None,
-                });
+            if !spec.goal.is_reached(s) {
+                all_at_goal = false;
+                continue;
             }
+            if self.metrics[i].reached_step.is_some() {
+                continue; // `on_goal: continue`: back at (or still at) its goal
+            }
+            match self.settings.on_goal {
+                OnGoal::Stay => {
+                    s.v = 0.0;
+                    self.world.status[i] = AgentStatus::Reached;
+                }
+                OnGoal::Remove => {
+                    s.v = 0.0;
+                    self.world.status[i] = AgentStatus::Removed;
+                }
+                OnGoal::Continue => {}
+            }
+            self.metrics[i].reached_step = Some(step);
+            self.events.push(Event {
+                step,
+                kind: EventKind::GoalReached,
+                agents: vec![spec.id],
+                obstacle: None,
+                position: [s.x, s.y],
+                message: None,
+            });
         }
+        all_at_goal
     }
 
     fn check_collisions(&mut self) {
@@ -654,13 +674,15 @@ impl Simulation {
         }
     }
 
-    fn check_end(&mut self, planner_failed: bool) {
+    fn check_end(&mut self, planner_failed: bool, all_at_goal: bool) {
         if self.end.is_some() {
             return;
         }
         if planner_failed && self.settings.on_planner_error == OnPlannerError::Stop {
             self.end = Some(EndReason::PlannerError);
-        } else if !self.world.status.contains(&AgentStatus::Active) {
+        } else if !self.world.status.contains(&AgentStatus::Active)
+            || (self.settings.on_goal == OnGoal::Continue && all_at_goal)
+        {
             self.end = Some(EndReason::AllDone);
         } else if self.world.step >= self.settings.max_steps {
             self.end = Some(EndReason::MaxSteps);

@@ -201,3 +201,69 @@ fn free_run_arrives_like_rvo2() {
         println!("{solver:?} arrivals {ours:?} vs RVO2 {reference:?}");
     }
 }
+
+/// The whole pipeline (scene file, perception, world step, `on_goal: continue` as in RVO2's
+/// example) runs the reference circle as RVO2 does: the same trajectory until chaos sets
+/// in, then arrivals and the episode's end at roughly the reference's steps. It starts from
+/// the reference's step 1: at step 0 two agents overlap, which a scene file may not say.
+#[test]
+fn the_simulation_runs_the_reference_circle_like_rvo2() {
+    let steps = load();
+    let goals: Vec<Vec2> = steps[0].iter().map(|r| -r.pos).collect();
+    let reference_end = steps.len() - 1;
+    for solver in ["lp2d", "clarabel"] {
+        let mut text = String::from(
+            "name: rvo2_circle8\ndt: 0.25\nmax_steps: 1000\non_collision: continue\non_goal: continue\nboundary: {min: [-20, -20], max: [20, 20]}\nagents:\n",
+        );
+        for (r, g) in steps[1].iter().zip(&goals) {
+            text.push_str(&format!(
+                "  - {{profile: orca_holonomic, planner: {{type: orca, pref_speed: 1.0, follow_route: false, solver: {solver}}}, start: {{position: [{:e}, {:e}], velocity: [{:e}, {:e}]}}, goal: {{position: [{:e}, {:e}]}}}}\n",
+                r.pos.x, r.pos.y, r.vel.x, r.vel.y, g.x, g.y
+            ));
+        }
+        let mut sim = common::scene(&text).unwrap().simulation().unwrap();
+        // Indexed by the reference's steps.
+        let mut traj: Vec<Vec<Vec2>> = steps[..2]
+            .iter()
+            .map(|s| s.iter().map(|r| r.pos).collect())
+            .collect();
+        let end = sim.run(|s| traj.push(s.world().states.iter().map(|s| s.position()).collect()));
+        // The largest position difference over the reference's steps.
+        let deviation = (1..traj.len().min(steps.len()))
+            .flat_map(|k| (0..goals.len()).map(move |i| (k, i)))
+            .map(|(k, i)| (traj[k][i] - steps[k][i].pos).norm())
+            .fold(0.0f64, f64::max);
+        let arrivals: Vec<(usize, usize)> = (0..goals.len())
+            .map(|i| {
+                let first =
+                    |p: &dyn Fn(usize) -> Vec2| (0..).find(|&k| (p(k) - goals[i]).norm() < RADIUS);
+                let ours = first(&|k| traj.get(k).map_or(goals[i], |s| s[i])).unwrap();
+                (
+                    ours,
+                    first(&|k| steps.get(k).map_or(goals[i], |s| s[i].pos)).unwrap(),
+                )
+            })
+            .collect();
+        let ended = sim.world().step as usize + 1;
+        println!(
+            "{solver}: ends at {ended} ({end:?}), RVO2 at {reference_end}; largest position difference {deviation:e}; arrivals (ours, RVO2) {arrivals:?}"
+        );
+        // Eight agents are few enough not to be chaotic: the run stays on RVO2's.
+        assert!(
+            deviation < 1e-3,
+            "{solver}: {deviation} m off RVO2's trajectory"
+        );
+        assert_eq!(end, ipgsim::sim::EndReason::AllDone);
+        let near = |a: usize, b: usize| a.abs_diff(b) <= 1;
+        assert!(
+            near(ended, reference_end),
+            "{solver}: ends at step {ended}, RVO2 at {reference_end}"
+        );
+        for (i, &(a, b)) in arrivals.iter().enumerate() {
+            assert!(
+                near(a, b),
+                "{solver}: agent {i} arrives at step {a}, RVO2 at {b}"
+            );
+        }
+    }
+}

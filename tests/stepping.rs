@@ -117,6 +117,71 @@ fn on_goal_remove_takes_the_agent_out() {
     assert_eq!(sim.run(|_| {}), EndReason::AllDone);
 }
 
+/// `on_goal: continue` (RVO2's examples): an agent at its goal keeps moving and counts as a
+/// moving agent; its arrival is recorded once; the episode ends when everybody is at their
+/// goal at the same step.
+#[test]
+fn on_goal_continue_keeps_the_agent_going_until_all_are_at_their_goals() {
+    let yaml = common::open_scene(
+        "on_goal: continue",
+        "  - {name: learner, profile: external, start: {position: [0, 0], heading: 0}, goal: {position: [2, 0]}}\n  - {name: b, profile: blind, start: {position: [-8, 5]}, goal: {position: [8, 5]}}\n",
+    );
+    let mut sim = common::scene(&yaml).unwrap().simulation().unwrap();
+    let arrivals = |sim: &ipgsim::Simulation| {
+        sim.events()
+            .iter()
+            .filter(|e| e.kind == EventKind::GoalReached && e.agents == [AgentId(0)])
+            .count()
+    };
+    let mut drive = |sim: &mut ipgsim::Simulation, a: f64| {
+        sim.set_control(AgentId(0), Control::Unicycle { a, w: 0.0 })
+            .unwrap();
+        assert!(sim.step(), "the episode goes on while the learner is away");
+    };
+    // Through the goal at 1 m/s, on to x = 3, and stop there.
+    for _ in 0..10 {
+        drive(&mut sim, 1.0);
+    }
+    while sim.world().states[0].x < 3.0 {
+        drive(&mut sim, 0.0);
+    }
+    for _ in 0..10 {
+        drive(&mut sim, -1.0);
+    }
+    let first = sim.metrics()[0]
+        .reached_step
+        .expect("passed through its goal");
+    assert_eq!(arrivals(&sim), 1);
+    assert_eq!(sim.world().status[0], AgentStatus::Active, "it keeps going");
+    // `b` waits at its goal, still planning, and sees the learner as a moving agent.
+    while sim.metrics()[1].reached_step.is_none() {
+        drive(&mut sim, 0.0);
+    }
+    let seen = sim.observed_agents(AgentId(1)).unwrap();
+    assert!(seen.iter().all(|o| o.id == AgentId(0) && !o.is_static));
+    assert_eq!(sim.world().status[1], AgentStatus::Active);
+    // Back to the goal: the episode ends the step the learner is within its tolerance.
+    for _ in 0..10 {
+        drive(&mut sim, -1.0);
+    }
+    let end = loop {
+        sim.set_control(AgentId(0), Control::Unicycle { a: 0.0, w: 0.0 })
+            .unwrap();
+        sim.step();
+        if let Some(end) = sim.end_reason() {
+            break end;
+        }
+        assert!(sim.world().states[0].x > 1.0, "missed its goal");
+    };
+    assert_eq!(end, EndReason::AllDone);
+    let s = &sim.world().states;
+    assert!((s[0].position() - ipgsim::geometry::Vec2::new(2.0, 0.0)).norm() <= 0.2);
+    assert!(s[0].v < -0.25, "still moving (backwards): {:?}", s[0]);
+    assert_eq!(arrivals(&sim), 1, "arrival recorded once");
+    assert_eq!(sim.metrics()[0].reached_step, Some(first));
+    assert_eq!(sim.outcome(AgentId(0)), Outcome::Reached);
+}
+
 #[test]
 fn max_steps_ends_with_timeouts() {
     let yaml = common::open_scene("", HEAD_ON).replace("max_steps: 300", "max_steps: 5");
