@@ -5,7 +5,6 @@
 //! collisions and the end of the episode are checked. Nothing in phase 1 sees a
 //! result of phase 2, so the outcome does not depend on thread count or order.
 
-use std::collections::BTreeSet;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 
@@ -271,15 +270,16 @@ pub struct Simulation {
     world: World,
     planners: Vec<Box<dyn Planner>>,
     last_plans: Vec<Option<Plan>>,
-    /// Per agent, the radius its last k-nearest search needed (m; NaN before the first):
-    /// where the next search starts. Only speed depends on it, never a result.
-    search_radius: Vec<f64>,
+    /// Per agent, the agents its last k-nearest search kept: their distances now bound
+    /// the next search (see [`observe_into`]). Only speed depends on it, never a result.
+    last_nearest: Vec<Vec<usize>>,
     /// Every agent's position (present or not; queries filter), built by the collision
     /// check after each move: positions do not change again before the next step reads it.
     grid: SpatialGrid,
     metrics: Vec<AgentMetrics>,
     events: Vec<Event>,
-    contacts: BTreeSet<(usize, Contact)>,
+    /// The contacts of the last check, sorted: one that continues is not a new event.
+    contacts: Vec<(usize, Contact)>,
     end: Option<EndReason>,
 }
 
@@ -317,11 +317,11 @@ impl Simulation {
             },
             planners,
             last_plans: vec![None; n],
-            search_radius: vec![f64::NAN; n],
+            last_nearest: vec![Vec::new(); n],
             grid: SpatialGrid::build(std::iter::empty(), 1.0),
             metrics: vec![AgentMetrics::new(); n],
             events: Vec::new(),
-            contacts: BTreeSet::new(),
+            contacts: Vec::new(),
             end: None,
         };
         sim.check_collisions();
@@ -425,20 +425,20 @@ impl Simulation {
 
         // Phase 1: every active agent decides from the same snapshot.
         let world = &self.world;
-        let decisions: Vec<Option<(Result<Plan, PlannerError>, f64)>> = self
+        let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
             .planners
             .par_iter_mut()
-            .zip(&self.search_radius)
+            .zip(self.last_nearest.par_iter_mut())
             .enumerate()
             // Perception buffers per rayon job, reused across its agents.
             .map_init(
                 || (Vec::<(u64, usize)>::new(), Vec::new()),
-                |(seen, others), (i, (planner, &start))| {
+                |(seen, others), (i, (planner, nearest))| {
                     if world.status[i] != AgentStatus::Active {
                         return None;
                     }
                     let limit = planner.max_observed().unwrap_or(usize::MAX);
-                    let searched = observe_into(world, &snap, i, limit, start, seen, others);
+                    observe_into(world, &snap, i, limit, nearest, seen, others);
                     let spec = &world.agents[i];
                     let obs = Observation {
                         step,
@@ -458,7 +458,7 @@ impl Simulation {
                     };
                     let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
                         .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
-                    Some((result, searched))
+                    Some(result)
                 },
             )
             .collect();
@@ -466,10 +466,9 @@ impl Simulation {
         // Phase 2: all move.
         let mut planner_failed = false;
         for (i, decision) in decisions.into_iter().enumerate() {
-            let Some((decision, searched)) = decision else {
+            let Some(decision) = decision else {
                 continue;
             };
-            self.search_radius[i] = searched;
             let spec = &self.world.agents[i];
             let state = self.world.states[i];
             let moved = decision.and_then(|plan| {
@@ -579,7 +578,6 @@ impl Simulation {
         let max_r = w.agents.iter().map(|a| a.radius).fold(0.0f64, f64::max);
         self.grid = self.build_grid();
         let grid = &self.grid;
-        let mut contacts = BTreeSet::new();
         let mut new_events = Vec::new();
         for i in 0..n {
             if !w.status[i].is_present() {
@@ -604,7 +602,6 @@ impl Simulation {
                     m.min_agent_clearance = m.min_agent_clearance.min(gap);
                 }
                 if j > i && gap < -CONTACT_TOLERANCE {
-                    contacts.insert((i, Contact::Agent(j)));
                     let pj = w.states[j].position();
                     let mid = 0.5 * (pi + pj);
                     new_events.push((i, Contact::Agent(j), mid));
@@ -621,22 +618,22 @@ impl Simulation {
             if d_obs < ri - CONTACT_TOLERANCE {
                 for (k, o) in w.map.obstacles.iter().enumerate() {
                     if Some(k) == which || o.signed_distance(pi) < ri - CONTACT_TOLERANCE {
-                        contacts.insert((i, Contact::Obstacle(k)));
                         new_events.push((i, Contact::Obstacle(k), pi));
                     }
                 }
             }
             if d_wall < ri - CONTACT_TOLERANCE {
-                contacts.insert((i, Contact::Boundary));
                 new_events.push((i, Contact::Boundary, pi));
             }
         }
         // In agent and contact order, whatever order the grid visited them in.
         new_events.sort_by_key(|e| (e.0, e.1));
         new_events.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+        // Sorted, so that a contact that continues is found by bisection.
+        let contacts: Vec<(usize, Contact)> = new_events.iter().map(|e| (e.0, e.1)).collect();
         let mut collided = false;
         for (i, c, pos) in new_events {
-            if self.contacts.contains(&(i, c)) {
+            if self.contacts.binary_search(&(i, c)).is_ok() {
                 continue; // contact continues; recorded when it began
             }
             collided = true;
@@ -710,25 +707,34 @@ impl<'a> Snapshot<'a> {
 /// and not behind it beyond `behind_radius`.
 fn observe(w: &World, snap: &Snapshot, i: usize) -> Vec<ObservedAgent> {
     let mut out = Vec::new();
-    observe_into(w, snap, i, usize::MAX, f64::NAN, &mut Vec::new(), &mut out);
+    observe_into(
+        w,
+        snap,
+        i,
+        usize::MAX,
+        &mut Vec::new(),
+        &mut Vec::new(),
+        &mut out,
+    );
     out
 }
 
 /// [`observe`] into reused buffers, keeping only the `limit` nearest: the same agents in
-/// the same order as the first `limit` of the full list. The search starts at radius
-/// `start` (when finite, else the full range) and doubles until `limit` agents are seen
-/// or the range is reached: all agents closer than the search radius were seen, so those
-/// `limit` are the nearest. Returns a start for the next step's search (`limit`-th
-/// distance plus a quarter).
+/// the same order as the first `limit` of the full list. `nearest` holds the agents the
+/// last search kept and is replaced by this one's. When they were `limit`, the farthest of
+/// them now bounds the search: the disc through it holds at least `limit` agents, so the
+/// `limit` nearest are inside. The search doubles from there (or starts at the full range)
+/// until `limit` agents are seen or the range is reached: all agents closer than the
+/// search radius were seen, so those `limit` are the nearest.
 fn observe_into(
     w: &World,
     snap: &Snapshot,
     i: usize,
     limit: usize,
-    start: f64,
+    nearest: &mut Vec<usize>,
     seen: &mut Vec<(u64, usize)>,
     out: &mut Vec<ObservedAgent>,
-) -> f64 {
+) {
     let me = &w.agents[i];
     let s = w.states[i];
     let p = s.position();
@@ -740,11 +746,19 @@ fn observe_into(
         Vec2::zeros()
     };
     let check_sight = per.line_of_sight && !w.map.obstacles.is_empty();
-    // Never below 1/16 of the range, so that the doubling ends in a few rounds.
-    let mut radius = if limit == usize::MAX || !start.is_finite() {
+    // Never below 1/16 of the range, so that the doubling ends in a few rounds; padded so
+    // that the farthest of the last `limit` stays inside despite rounding.
+    let mut radius = if limit == usize::MAX || nearest.len() < limit {
         per.range
     } else {
-        start.max(per.range / 16.0).min(per.range)
+        let far = nearest
+            .iter()
+            .filter(|&&j| w.status[j].is_present())
+            .map(|&j| (w.states[j].position() - p).norm_squared())
+            .fold(0.0f64, f64::max);
+        (far.sqrt() * (1.0 + 1e-9))
+            .max(per.range / 16.0)
+            .min(per.range)
     };
     // Squared distances throughout: one square root per search instead of one per point.
     let behind_sq = per.behind_radius * per.behind_radius;
@@ -787,9 +801,9 @@ fn observe_into(
         goal_estimate: w.agents[j].goal,
         is_static: w.status[j] != AgentStatus::Active,
     }));
-    match seen.get(limit.wrapping_sub(1)) {
-        Some(&(d2, _)) if limit != usize::MAX => 1.25 * f64::from_bits(d2).sqrt(),
-        _ => f64::NAN,
+    if limit != usize::MAX {
+        nearest.clear();
+        nearest.extend(seen.iter().map(|&(_, j)| j));
     }
 }
 
