@@ -463,54 +463,65 @@ impl Simulation {
             )
             .collect();
 
-        // Phase 2: all move.
-        let mut planner_failed = false;
-        for (i, decision) in decisions.into_iter().enumerate() {
-            let Some(decision) = decision else {
-                continue;
-            };
-            let spec = &self.world.agents[i];
-            let state = self.world.states[i];
-            let moved = decision.and_then(|plan| {
-                let next = spec
-                    .dynamics
-                    .step(&state, &plan.control, &spec.limits, dt)
-                    .map_err(|e| PlannerError(format!("unusable control: {e}")))?;
-                if !next.is_finite() {
-                    return Err(PlannerError("control drove the state non-finite".into()));
-                }
-                Ok((plan, next))
+        // Phase 2: all move, each agent on its own; failures are reported after, in agent
+        // order.
+        let agents = &self.world.agents;
+        let failures: Vec<(usize, PlannerError, State)> = decisions
+            .into_par_iter()
+            .zip(self.world.states.par_iter_mut())
+            .zip(self.last_plans.par_iter_mut())
+            .zip(self.planners.par_iter_mut())
+            .zip(self.metrics.par_iter_mut())
+            .enumerate()
+            .filter_map(|(i, ((((decision, state), last_plan), planner), m))| {
+                let decision = decision?;
+                let spec = &agents[i];
+                let before = *state;
+                let moved = decision.and_then(|plan| {
+                    let next = spec
+                        .dynamics
+                        .step(&before, &plan.control, &spec.limits, dt)
+                        .map_err(|e| PlannerError(format!("unusable control: {e}")))?;
+                    if !next.is_finite() {
+                        return Err(PlannerError("control drove the state non-finite".into()));
+                    }
+                    Ok((plan, next))
+                });
+                let (next, failure) = match moved {
+                    Ok((plan, next)) => {
+                        if let Some(old) = last_plan.replace(plan) {
+                            planner.recycle(old);
+                        }
+                        (next, None)
+                    }
+                    Err(e) => {
+                        *last_plan = None;
+                        m.planner_errors += 1;
+                        let brake = spec.dynamics.brake(&before, &spec.limits, dt);
+                        let next = match spec.dynamics.step(&before, &brake, &spec.limits, dt) {
+                            Ok(s) if s.is_finite() => s,
+                            // Cannot brake sensibly (absurd dt or limits): stand still.
+                            _ => State { v: 0.0, ..before },
+                        };
+                        (next, Some((i, e, before)))
+                    }
+                };
+                m.path_length += (next.position() - before.position()).norm();
+                *state = next;
+                failure
+            })
+            .collect();
+        let planner_failed = !failures.is_empty();
+        for (i, e, state) in failures {
+            tracing::warn!(agent = i, step, "planner failed, braking: {e}");
+            self.events.push(Event {
+                step: step + 1,
+                kind: EventKind::PlannerError,
+                agents: vec![self.world.agents[i].id],
+                obstacle: None,
+                position: [state.x, state.y],
+                message: Some(e.0),
             });
-            let next = match moved {
-                Ok((plan, next)) => {
-                    if let Some(old) = self.last_plans[i].replace(plan) {
-                        self.planners[i].recycle(old);
-                    }
-                    next
-                }
-                Err(e) => {
-                    planner_failed = true;
-                    self.last_plans[i] = None;
-                    self.metrics[i].planner_errors += 1;
-                    tracing::warn!(agent = i, step, "planner failed, braking: {e}");
-                    self.events.push(Event {
-                        step: step + 1,
-                        kind: EventKind::PlannerError,
-                        agents: vec![spec.id],
-                        obstacle: None,
-                        position: [state.x, state.y],
-                        message: Some(e.0),
-                    });
-                    let brake = spec.dynamics.brake(&state, &spec.limits, dt);
-                    match spec.dynamics.step(&state, &brake, &spec.limits, dt) {
-                        Ok(s) if s.is_finite() => s,
-                        // Cannot brake sensibly (absurd dt or limits): stand still.
-                        _ => State { v: 0.0, ..state },
-                    }
-                }
-            };
-            self.metrics[i].path_length += (next.position() - state.position()).norm();
-            self.world.states[i] = next;
         }
         self.world.step += 1;
 
@@ -574,58 +585,66 @@ impl Simulation {
     fn check_collisions(&mut self) {
         let w = &self.world;
         let step = w.step;
-        let n = w.agents.len();
         let max_r = w.agents.iter().map(|a| a.radius).fold(0.0f64, f64::max);
         self.grid = self.build_grid();
         let grid = &self.grid;
-        let mut new_events = Vec::new();
-        for i in 0..n {
-            if !w.status[i].is_present() {
-                continue;
-            }
-            let (pi, ri) = (w.states[i].position(), w.agents[i].radius);
-            let track = w.status[i] == AgentStatus::Active;
-            // Agents (each pair once, from its lower index). Farther ones can neither touch
-            // `i` nor lower its clearance (a running minimum; 1e-9 covers rounding).
-            let reach = if track {
-                CLEARANCE_SEARCH.min(self.metrics[i].min_agent_clearance + 1e-9)
-            } else {
-                0.0
-            };
-            grid.for_each_within(pi, ri + max_r + reach.max(0.0), |j, d| {
-                if j == i || !w.status[j].is_present() {
-                    return;
+        // Each agent updates only its own metrics, so agents are checked in parallel; the
+        // events are sorted below, so the threads' order does not matter.
+        let mut new_events: Vec<(usize, Contact, Vec2)> = self
+            .metrics
+            .par_iter_mut()
+            .enumerate()
+            .fold(Vec::new, |mut new_events, (i, m)| {
+                if !w.status[i].is_present() {
+                    return new_events;
                 }
-                let gap = d - ri - w.agents[j].radius;
+                let (pi, ri) = (w.states[i].position(), w.agents[i].radius);
+                let track = w.status[i] == AgentStatus::Active;
+                // Agents (each contact once, from its lower index). Farther ones can
+                // neither touch `i` nor lower its clearance (a running minimum; 1e-9 covers
+                // rounding).
+                let reach = if track {
+                    CLEARANCE_SEARCH.min(m.min_agent_clearance + 1e-9)
+                } else {
+                    0.0
+                };
+                grid.for_each_within(pi, ri + max_r + reach.max(0.0), |j, d| {
+                    if j == i || !w.status[j].is_present() {
+                        return;
+                    }
+                    let gap = d - ri - w.agents[j].radius;
+                    if track {
+                        m.min_agent_clearance = m.min_agent_clearance.min(gap);
+                    }
+                    if j > i && gap < -CONTACT_TOLERANCE {
+                        let pj = w.states[j].position();
+                        let mid = 0.5 * (pi + pj);
+                        new_events.push((i, Contact::Agent(j), mid));
+                    }
+                });
+                // Obstacles and boundary.
+                let (d_obs, which) = w.map.obstacle_distance(pi);
+                let d_wall = w.map.boundary_clearance(pi);
                 if track {
-                    let m = &mut self.metrics[i];
-                    m.min_agent_clearance = m.min_agent_clearance.min(gap);
+                    m.min_obstacle_clearance = m.min_obstacle_clearance.min(d_obs.min(d_wall) - ri);
                 }
-                if j > i && gap < -CONTACT_TOLERANCE {
-                    let pj = w.states[j].position();
-                    let mid = 0.5 * (pi + pj);
-                    new_events.push((i, Contact::Agent(j), mid));
-                }
-            });
-            // Obstacles and boundary.
-            let (d_obs, which) = w.map.obstacle_distance(pi);
-            let d_wall = w.map.boundary_clearance(pi);
-            if track {
-                let m = &mut self.metrics[i];
-                m.min_obstacle_clearance = m.min_obstacle_clearance.min(d_obs.min(d_wall) - ri);
-            }
-            // Several obstacles may be touched; record each.
-            if d_obs < ri - CONTACT_TOLERANCE {
-                for (k, o) in w.map.obstacles.iter().enumerate() {
-                    if Some(k) == which || o.signed_distance(pi) < ri - CONTACT_TOLERANCE {
-                        new_events.push((i, Contact::Obstacle(k), pi));
+                // Several obstacles may be touched; record each.
+                if d_obs < ri - CONTACT_TOLERANCE {
+                    for (k, o) in w.map.obstacles.iter().enumerate() {
+                        if Some(k) == which || o.signed_distance(pi) < ri - CONTACT_TOLERANCE {
+                            new_events.push((i, Contact::Obstacle(k), pi));
+                        }
                     }
                 }
-            }
-            if d_wall < ri - CONTACT_TOLERANCE {
-                new_events.push((i, Contact::Boundary, pi));
-            }
-        }
+                if d_wall < ri - CONTACT_TOLERANCE {
+                    new_events.push((i, Contact::Boundary, pi));
+                }
+                new_events
+            })
+            .reduce(Vec::new, |mut a, mut b| {
+                a.append(&mut b);
+                a
+            });
         // In agent and contact order, whatever order the grid visited them in.
         new_events.sort_by_key(|e| (e.0, e.1));
         new_events.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
