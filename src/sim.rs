@@ -1,9 +1,10 @@
 //! The world (data) and its two-phase step (pipeline).
 //!
 //! Each [`Simulation::step`]: (1) every active agent observes one snapshot and its
-//! planner decides, in parallel; (2) all controls are applied at once; (3) goals,
-//! collisions and the end of the episode are checked. Nothing in phase 1 sees a
-//! result of phase 2, so the outcome does not depend on thread count or order.
+//! planner decides, in parallel; (2) all controls are applied at once (in parallel, each
+//! agent writing only its own entries); (3) collisions, goals and the end of the episode
+//! are checked. Nothing in phase 1 sees a result of phase 2, and events are reported in
+//! agent order, so the outcome does not depend on thread count or order.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
