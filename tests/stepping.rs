@@ -459,9 +459,21 @@ impl Planner for Recorder {
 
 /// A planner that reads only the k nearest gets exactly the first k of the full
 /// observation, with the observed velocities, while the crowd mixes (the search for the
-/// k nearest starts from last step's radius and widens: it must never change the answer).
+/// k nearest is bounded by last step's k at their new positions and widens when turning
+/// or an obstacle hides some of them: it must never change the answer).
 #[test]
 fn the_k_nearest_are_the_first_k_of_everything_observed() {
+    // In the open, and with a block in the middle that hides agents from one another.
+    for extra in [
+        "on_collision: continue",
+        "on_collision: continue\nobstacles:\n  - {shape: rectangle, center: [0, 0], size: [3, 0.6]}",
+    ] {
+        k_nearest_match_the_full_observation(extra);
+    }
+}
+
+fn k_nearest_match_the_full_observation(extra: &str) {
+    SEEN.lock().unwrap().clear();
     let mut agents = String::new();
     for i in 0..48 {
         let (x, y) = (-7.0 + 2.0 * (i % 8) as f64, -6.0 + 2.4 * (i / 8) as f64);
@@ -471,7 +483,7 @@ fn the_k_nearest_are_the_first_k_of_everything_observed() {
             0.7 * i as f64
         ));
     }
-    let yaml = common::open_scene("on_collision: continue", &agents);
+    let yaml = common::open_scene(extra, &agents);
     let mut sim = common::scene(&yaml).unwrap().simulation().unwrap();
     let mut compared = 0;
     for _ in 0..60 {
