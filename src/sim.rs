@@ -271,9 +271,8 @@ pub struct Simulation {
     world: World,
     planners: Vec<Box<dyn Planner>>,
     last_plans: Vec<Option<Plan>>,
-    /// Per agent, the agents its last k-nearest search kept: their distances now bound
-    /// the next search (see [`observe_into`]). Only speed depends on it, never a result.
-    last_nearest: Vec<Vec<usize>>,
+    /// Per agent, what its next observation starts from (see [`Perceived`]).
+    perceived: Vec<Perceived>,
     /// Every agent's position (present or not; queries filter), built by the collision
     /// check after each move: positions do not change again before the next step reads it.
     grid: SpatialGrid,
@@ -318,7 +317,7 @@ impl Simulation {
             },
             planners,
             last_plans: vec![None; n],
-            last_nearest: vec![Vec::new(); n],
+            perceived: vec![Perceived::default(); n],
             grid: SpatialGrid::build(std::iter::empty(), 1.0),
             metrics: vec![AgentMetrics::new(); n],
             events: Vec::new(),
@@ -429,17 +428,17 @@ impl Simulation {
         let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
             .planners
             .par_iter_mut()
-            .zip(self.last_nearest.par_iter_mut())
+            .zip(self.perceived.par_iter_mut())
             .enumerate()
             // Perception buffers per rayon job, reused across its agents.
             .map_init(
                 || (Vec::<(u64, usize)>::new(), Vec::new()),
-                |(seen, others), (i, (planner, nearest))| {
+                |(seen, others), (i, (planner, perceived))| {
                     if world.status[i] != AgentStatus::Active {
                         return None;
                     }
-                    let limit = planner.max_observed().unwrap_or(usize::MAX);
-                    observe_into(world, &snap, i, limit, nearest, seen, others);
+                    perceived.limit = planner.max_observed().unwrap_or(usize::MAX);
+                    observe_into(world, &snap, i, perceived, seen, others);
                     let spec = &world.agents[i];
                     let obs = Observation {
                         step,
@@ -590,12 +589,16 @@ impl Simulation {
         self.grid = self.build_grid();
         let grid = &self.grid;
         // Each agent updates only its own metrics, so agents are checked in parallel; the
-        // events are sorted below, so the threads' order does not matter.
+        // events are sorted below, so the threads' order does not matter. The same scan
+        // gathers the candidates of each active agent's next observation (positions do not
+        // change before it): one grid search per agent and step instead of two.
         let mut new_events: Vec<(usize, Contact, Vec2)> = self
             .metrics
             .par_iter_mut()
+            .zip(self.perceived.par_iter_mut())
             .enumerate()
-            .fold(Vec::new, |mut new_events, (i, m)| {
+            .fold(Vec::new, |mut new_events, (i, (m, perceived))| {
+                perceived.gathered_radius = f64::NAN;
                 if !w.status[i].is_present() {
                     return new_events;
                 }
@@ -609,20 +612,50 @@ impl Simulation {
                 } else {
                     0.0
                 };
-                grid.for_each_within(pi, ri + max_r + reach.max(0.0), |j, d| {
-                    if j == i || !w.status[j].is_present() {
-                        return;
-                    }
-                    let gap = d - ri - w.agents[j].radius;
-                    if track {
-                        m.min_agent_clearance = m.min_agent_clearance.min(gap);
-                    }
-                    if j > i && gap < -CONTACT_TOLERANCE {
-                        let pj = w.states[j].position();
-                        let mid = 0.5 * (pi + pj);
-                        new_events.push((i, Contact::Agent(j), mid));
+                let contact_radius = ri + max_r + reach.max(0.0);
+                // As `SpatialGrid::for_each_within` tests (square root only near the rim).
+                let contact_reject = contact_radius * contact_radius * (1.0 + 1e-12);
+                let viewer = Viewer::new(w, i);
+                let sight_radius = if track {
+                    viewer.start_radius(perceived.limit, &perceived.nearest)
+                } else {
+                    0.0
+                };
+                let sight_sq = sight_radius * sight_radius;
+                let gathered = &mut perceived.gathered;
+                gathered.clear();
+                // Padded so that both tests below see every point they would on their own.
+                let radius = contact_radius.max(sight_radius) * (1.0 + 1e-9);
+                grid.for_each_within_sq(pi, radius, |j, d2| {
+                    if j != i && w.status[j].is_present() {
+                        gathered.push((d2.to_bits(), j));
                     }
                 });
+                for &(d2, j) in gathered.iter() {
+                    let d2 = f64::from_bits(d2);
+                    if d2 <= contact_reject {
+                        let d = d2.sqrt();
+                        if d <= contact_radius {
+                            let gap = d - ri - w.agents[j].radius;
+                            if track {
+                                m.min_agent_clearance = m.min_agent_clearance.min(gap);
+                            }
+                            if j > i && gap < -CONTACT_TOLERANCE {
+                                let pj = w.states[j].position();
+                                let mid = 0.5 * (pi + pj);
+                                new_events.push((i, Contact::Agent(j), mid));
+                            }
+                        }
+                    }
+                }
+                // What is left are the candidates of the next observation.
+                gathered.retain(|&(d2, j)| {
+                    let d2 = f64::from_bits(d2);
+                    track && d2 <= sight_sq && viewer.sees(j, d2)
+                });
+                if track {
+                    perceived.gathered_radius = sight_radius;
+                }
                 // Obstacles and boundary.
                 let (d_obs, which) = w.map.obstacle_distance(pi);
                 let d_wall = w.map.boundary_clearance(pi);
@@ -731,77 +764,141 @@ fn observe(w: &World, snap: &Snapshot, i: usize) -> Vec<ObservedAgent> {
         w,
         snap,
         i,
-        usize::MAX,
-        &mut Vec::new(),
+        &mut Perceived::default(),
         &mut Vec::new(),
         &mut out,
     );
     out
 }
 
-/// [`observe`] into reused buffers, keeping only the `limit` nearest: the same agents in
-/// the same order as the first `limit` of the full list. `nearest` holds the agents the
-/// last search kept and is replaced by this one's. When they were `limit`, the farthest of
-/// them now bounds the search: the disc through it holds at least `limit` agents, so the
-/// `limit` nearest are inside. The search doubles from there (or starts at the full range)
-/// until `limit` agents are seen or the range is reached: all agents closer than the
-/// search radius were seen, so those `limit` are the nearest.
+/// Per agent, what its next observation starts from. Only speed depends on it, never a
+/// result.
+#[derive(Debug, Clone)]
+struct Perceived {
+    /// How many of the nearest its planner reads (`usize::MAX`: all).
+    limit: usize,
+    /// The agents the last search kept (when `limit` was finite).
+    nearest: Vec<usize>,
+    /// The candidates the collision check gathered for the next observation: every agent
+    /// present then, seen, within `gathered_radius` (NaN: nothing gathered), as
+    /// (squared distance bits, index).
+    gathered: Vec<(u64, usize)>,
+    gathered_radius: f64,
+}
+
+impl Default for Perceived {
+    fn default() -> Self {
+        Self {
+            limit: usize::MAX,
+            nearest: Vec::new(),
+            gathered: Vec::new(),
+            gathered_radius: f64::NAN,
+        }
+    }
+}
+
+/// Agent `i`'s point of view: which others it sees, and from how far its search starts.
+struct Viewer<'w> {
+    w: &'w World,
+    i: usize,
+    p: Vec2,
+    per: &'w crate::agent::Perception,
+    /// Only the rear check needs the heading (sin/cos are not free).
+    heading: Vec2,
+    check_sight: bool,
+    behind_sq: f64,
+}
+
+impl<'w> Viewer<'w> {
+    fn new(w: &'w World, i: usize) -> Self {
+        let s = w.states[i];
+        let per = &w.agents[i].perception;
+        Viewer {
+            w,
+            i,
+            p: s.position(),
+            per,
+            heading: if per.rear_occlusion {
+                Vec2::new(s.theta.cos(), s.theta.sin())
+            } else {
+                Vec2::zeros()
+            },
+            check_sight: per.line_of_sight && !w.map.obstacles.is_empty(),
+            behind_sq: per.behind_radius * per.behind_radius,
+        }
+    }
+
+    /// Whether the viewer sees agent `j`, present and at squared distance `d2` (the range
+    /// is the caller's).
+    #[inline]
+    fn sees(&self, j: usize, d2: f64) -> bool {
+        let q = self.w.states[j].position();
+        if self.per.rear_occlusion && d2 > self.behind_sq && (q - self.p).dot(&self.heading) < 0.0 {
+            return false;
+        }
+        !(self.check_sight && !self.w.map.line_of_sight(self.p, q))
+    }
+
+    /// Where a search for the `limit` nearest starts: the distance of the farthest of the
+    /// last search's `nearest`, when they were `limit` (the disc through it holds at least
+    /// `limit` agents, so the `limit` nearest are inside), else the full range. Never
+    /// below 1/16 of the range, so that widening ends in a few doublings; padded so that
+    /// the farthest stays inside despite rounding.
+    fn start_radius(&self, limit: usize, nearest: &[usize]) -> f64 {
+        if limit == usize::MAX || nearest.len() < limit {
+            return self.per.range;
+        }
+        let far = nearest
+            .iter()
+            .filter(|&&j| self.w.status[j].is_present())
+            .map(|&j| (self.w.states[j].position() - self.p).norm_squared())
+            .fold(0.0f64, f64::max);
+        (far.sqrt() * (1.0 + 1e-9))
+            .max(self.per.range / 16.0)
+            .min(self.per.range)
+    }
+
+    /// Every present agent it sees within `radius`, as (squared distance bits, index).
+    fn scan(&self, grid: &SpatialGrid, radius: f64, seen: &mut Vec<(u64, usize)>) {
+        seen.clear();
+        grid.for_each_within_sq(self.p, radius, |j, d2| {
+            if j != self.i && self.w.status[j].is_present() && self.sees(j, d2) {
+                // Non-negative floats order as their bit patterns: an integer key.
+                seen.push((d2.to_bits(), j));
+            }
+        });
+    }
+}
+
+/// [`observe`] into reused buffers, keeping only the `perceived.limit` nearest: the same
+/// agents in the same order as the first `limit` of the full list. The search starts
+/// from what the collision check gathered after the last move, or at
+/// [`Viewer::start_radius`], and doubles until `limit` agents are seen or the range is
+/// reached: all agents closer than the search radius were seen, so those `limit` are the
+/// nearest. `perceived.nearest` becomes this search's.
 fn observe_into(
     w: &World,
     snap: &Snapshot,
     i: usize,
-    limit: usize,
-    nearest: &mut Vec<usize>,
+    perceived: &mut Perceived,
     seen: &mut Vec<(u64, usize)>,
     out: &mut Vec<ObservedAgent>,
 ) {
-    let me = &w.agents[i];
-    let s = w.states[i];
-    let p = s.position();
-    let per = &me.perception;
-    // Only the rear check needs the heading (sin/cos are not free).
-    let heading = if per.rear_occlusion {
-        Vec2::new(s.theta.cos(), s.theta.sin())
+    let viewer = Viewer::new(w, i);
+    let (limit, range) = (perceived.limit, viewer.per.range);
+    let mut radius = perceived.gathered_radius;
+    if radius.is_finite() {
+        std::mem::swap(seen, &mut perceived.gathered);
+        // Some may have left the scene at their goals since.
+        seen.retain(|&(_, j)| w.status[j].is_present());
+        perceived.gathered_radius = f64::NAN;
     } else {
-        Vec2::zeros()
-    };
-    let check_sight = per.line_of_sight && !w.map.obstacles.is_empty();
-    // Never below 1/16 of the range, so that the doubling ends in a few rounds; padded so
-    // that the farthest of the last `limit` stays inside despite rounding.
-    let mut radius = if limit == usize::MAX || nearest.len() < limit {
-        per.range
-    } else {
-        let far = nearest
-            .iter()
-            .filter(|&&j| w.status[j].is_present())
-            .map(|&j| (w.states[j].position() - p).norm_squared())
-            .fold(0.0f64, f64::max);
-        (far.sqrt() * (1.0 + 1e-9))
-            .max(per.range / 16.0)
-            .min(per.range)
-    };
-    // Squared distances throughout: one square root per search instead of one per point.
-    let behind_sq = per.behind_radius * per.behind_radius;
-    loop {
-        seen.clear();
-        snap.grid.for_each_within_sq(p, radius, |j, d2| {
-            if j == i || !w.status[j].is_present() {
-                return;
-            }
-            let q = w.states[j].position();
-            if per.rear_occlusion && d2 > behind_sq && (q - p).dot(&heading) < 0.0 {
-                return;
-            }
-            if check_sight && !w.map.line_of_sight(p, q) {
-                return;
-            }
-            // Non-negative floats order as their bit patterns: an integer key.
-            seen.push((d2.to_bits(), j));
-        });
-        if seen.len() >= limit || radius >= per.range {
-            break;
-        }
-        radius = (2.0 * radius).min(per.range);
+        radius = viewer.start_radius(limit, &perceived.nearest);
+        viewer.scan(snap.grid, radius, seen);
+    }
+    while seen.len() < limit && radius < range {
+        radius = (2.0 * radius).min(range);
+        viewer.scan(snap.grid, radius, seen);
     }
     // Ids are unique, so this order is total and an unstable sort gives the stable result.
     if limit < seen.len() && seen.len() > 32 {
@@ -822,8 +919,8 @@ fn observe_into(
         is_static: w.status[j] != AgentStatus::Active,
     }));
     if limit != usize::MAX {
-        nearest.clear();
-        nearest.extend(seen.iter().map(|&(_, j)| j));
+        perceived.nearest.clear();
+        perceived.nearest.extend(seen.iter().map(|&(_, j)| j));
     }
 }
 
