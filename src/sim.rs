@@ -887,7 +887,7 @@ fn observe_into(
     let viewer = Viewer::new(w, i);
     let (limit, range) = (perceived.limit, viewer.per.range);
     let mut radius = perceived.gathered_radius;
-    if radius.is_finite() {
+    if !radius.is_nan() {
         std::mem::swap(seen, &mut perceived.gathered);
         // Some may have left the scene at their goals since.
         seen.retain(|&(_, j)| w.status[j].is_present());
