@@ -463,31 +463,53 @@ impl Planner for Recorder {
 /// or an obstacle hides some of them: it must never change the answer).
 #[test]
 fn the_k_nearest_are_the_first_k_of_everything_observed() {
-    // In the open, and with a block in the middle that hides agents from one another.
-    for extra in [
-        "on_collision: continue",
-        "on_collision: continue\nobstacles:\n  - {shape: rectangle, center: [0, 0], size: [3, 0.6]}",
+    // In the open; with a block in the middle that hides agents from one another; and
+    // with every fifth agent leaving the scene at a goal near its start.
+    for (extra, leaving) in [
+        ("on_collision: continue", false),
+        (
+            "on_collision: continue\nobstacles:\n  - {shape: rectangle, center: [0, 0], size: [3, 0.6]}",
+            false,
+        ),
+        ("on_collision: continue\non_goal: remove", true),
     ] {
-        k_nearest_match_the_full_observation(extra);
+        k_nearest_match_the_full_observation(extra, leaving);
     }
 }
 
-fn k_nearest_match_the_full_observation(extra: &str) {
+fn k_nearest_match_the_full_observation(extra: &str, leaving: bool) {
     SEEN.lock().unwrap().clear();
     let mut agents = String::new();
     for i in 0..48 {
         let (x, y) = (-7.0 + 2.0 * (i % 8) as f64, -6.0 + 2.4 * (i / 8) as f64);
         let (turn, k) = (0.2 + 0.05 * (i % 7) as f64, 1 + i % 6);
+        let heading = 0.7 * i as f64;
+        // 0.3 to 1.2 m ahead, so that they leave at different steps.
+        let ahead = 0.3 + 0.1 * (i % 10) as f64;
+        let goal = if leaving && i % 5 == 0 {
+            format!(
+                "{{position: [{}, {}], tolerance: 0.3}}",
+                x + ahead * heading.cos(),
+                y + ahead * heading.sin()
+            )
+        } else {
+            "{position: [9.5, 9.5]}".to_string()
+        };
         agents.push_str(&format!(
-            "  - {{planner: {{type: test_recorder, k: {k}, turn: {turn}}}, start: {{position: [{x}, {y}], heading: {}}}, goal: {{position: [9.5, 9.5]}}}}\n",
-            0.7 * i as f64
+            "  - {{planner: {{type: test_recorder, k: {k}, turn: {turn}}}, start: {{position: [{x}, {y}], heading: {heading}}}, goal: {goal}}}\n"
         ));
     }
     let yaml = common::open_scene(extra, &agents);
     let mut sim = common::scene(&yaml).unwrap().simulation().unwrap();
-    let mut compared = 0;
+    let (mut compared, mut deciding) = (0, 0);
     for _ in 0..60 {
         let step = sim.world().step;
+        deciding += sim
+            .world()
+            .status
+            .iter()
+            .filter(|&&s| s == AgentStatus::Active)
+            .count();
         let expected: Vec<Vec<(AgentId, [u64; 2])>> = (0..48)
             .map(|i| {
                 let k = 1 + i % 6;
@@ -508,5 +530,19 @@ fn k_nearest_match_the_full_observation(extra: &str) {
             compared += 1;
         }
     }
-    assert_eq!(compared, 48 * 60);
+    assert_eq!(compared, deciding, "every deciding agent was compared");
+    let left: std::collections::BTreeSet<_> = sim
+        .events()
+        .iter()
+        .filter(|e| e.kind == EventKind::GoalReached)
+        .map(|e| e.step)
+        .collect();
+    if leaving {
+        assert!(
+            left.iter().filter(|&&s| s > 0).count() >= 2,
+            "agents left at several steps during the run: {left:?}"
+        );
+    } else {
+        assert_eq!(compared, 48 * 60);
+    }
 }
