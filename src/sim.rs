@@ -598,7 +598,7 @@ impl Simulation {
             .zip(self.perceived.par_iter_mut())
             .enumerate()
             .fold(Vec::new, |mut new_events, (i, (m, perceived))| {
-                perceived.gathered_radius = f64::NAN;
+                perceived.gathered_radius = None;
                 if !w.status[i].is_present() {
                     return new_events;
                 }
@@ -654,7 +654,7 @@ impl Simulation {
                     track && d2 <= sight_sq && viewer.sees(j, d2)
                 });
                 if track {
-                    perceived.gathered_radius = sight_radius;
+                    perceived.gathered_radius = Some(sight_radius);
                 }
                 // Obstacles and boundary.
                 let (d_obs, which) = w.map.obstacle_distance(pi);
@@ -780,10 +780,10 @@ struct Perceived {
     /// The agents the last search kept (when `limit` was finite).
     nearest: Vec<usize>,
     /// The candidates the collision check gathered for the next observation: every agent
-    /// present then, seen, within `gathered_radius` (NaN: nothing gathered), as
+    /// present then, seen, within `gathered_radius` (`None`: nothing gathered), as
     /// (squared distance bits, index).
     gathered: Vec<(u64, usize)>,
-    gathered_radius: f64,
+    gathered_radius: Option<f64>,
 }
 
 impl Default for Perceived {
@@ -792,7 +792,7 @@ impl Default for Perceived {
             limit: usize::MAX,
             nearest: Vec::new(),
             gathered: Vec::new(),
-            gathered_radius: f64::NAN,
+            gathered_radius: None,
         }
     }
 }
@@ -884,21 +884,28 @@ fn observe_into(
     seen: &mut Vec<(u64, usize)>,
     out: &mut Vec<ObservedAgent>,
 ) {
-    let viewer = Viewer::new(w, i);
-    let (limit, range) = (perceived.limit, viewer.per.range);
-    let mut radius = perceived.gathered_radius;
-    if !radius.is_nan() {
-        std::mem::swap(seen, &mut perceived.gathered);
-        // Some may have left the scene at their goals since.
-        seen.retain(|&(_, j)| w.status[j].is_present());
-        perceived.gathered_radius = f64::NAN;
-    } else {
-        radius = viewer.start_radius(limit, &perceived.nearest);
-        viewer.scan(snap.grid, radius, seen);
-    }
+    let (limit, range) = (perceived.limit, w.agents[i].perception.range);
+    // The viewer (a sine and cosine for its heading) only when a search is needed.
+    let mut viewer = None;
+    let mut radius = match perceived.gathered_radius.take() {
+        Some(radius) => {
+            std::mem::swap(seen, &mut perceived.gathered);
+            // Some may have left the scene at their goals since.
+            seen.retain(|&(_, j)| w.status[j].is_present());
+            radius
+        }
+        None => {
+            let v = viewer.insert(Viewer::new(w, i));
+            let radius = v.start_radius(limit, &perceived.nearest);
+            v.scan(snap.grid, radius, seen);
+            radius
+        }
+    };
     while seen.len() < limit && radius < range {
         radius = (2.0 * radius).min(range);
-        viewer.scan(snap.grid, radius, seen);
+        viewer
+            .get_or_insert_with(|| Viewer::new(w, i))
+            .scan(snap.grid, radius, seen);
     }
     // Ids are unique, so this order is total and an unstable sort gives the stable result.
     if limit < seen.len() && seen.len() > 32 {
