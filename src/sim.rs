@@ -276,6 +276,12 @@ pub struct Simulation {
     /// Every agent's position (present or not; queries filter), built by the collision
     /// check after each move: positions do not change again before the next step reads it.
     grid: SpatialGrid,
+    /// Every agent as others observe it, refreshed at the start of each step (a buffer
+    /// kept so that large crowds do not allocate it each step).
+    bodies: Vec<ObservedAgent>,
+    /// Whether an agent left the scene since the collision check gathered the next
+    /// observations' candidates (they must then be filtered again).
+    removed_since_gather: bool,
     metrics: Vec<AgentMetrics>,
     events: Vec<Event>,
     /// The contacts of the last check, sorted: one that continues is not a new event.
@@ -319,6 +325,8 @@ impl Simulation {
             last_plans: vec![None; n],
             perceived: vec![Perceived::default(); n],
             grid: SpatialGrid::build(std::iter::empty(), 1.0),
+            bodies: Vec::new(),
+            removed_since_gather: false,
             metrics: vec![AgentMetrics::new(); n],
             events: Vec::new(),
             contacts: Vec::new(),
@@ -387,14 +395,13 @@ impl Simulation {
         if id.0 >= self.world.agents.len() {
             return Err(SimError::NoSuchAgent(id));
         }
-        let snap = self.snapshot();
+        let mut bodies = Vec::new();
+        fill_bodies(&self.world, &mut bodies);
+        let snap = Snapshot {
+            grid: &self.grid,
+            bodies: &bodies,
+        };
         Ok(observe(&self.world, &snap, id.0))
-    }
-
-    /// The step's perception index: the grid of the last collision check and every
-    /// agent's velocity.
-    fn snapshot(&self) -> Snapshot<'_> {
-        Snapshot::new(&self.world, &self.grid)
     }
 
     /// A grid of every agent's current position, with cells a quarter of the longest
@@ -421,10 +428,15 @@ impl Simulation {
         }
         let dt = self.settings.dt;
         let step = self.world.step;
-        let snap = Snapshot::new(&self.world, &self.grid);
+        fill_bodies(&self.world, &mut self.bodies);
+        let snap = Snapshot {
+            grid: &self.grid,
+            bodies: &self.bodies,
+        };
 
         // Phase 1: every active agent decides from the same snapshot.
         let world = &self.world;
+        let removed = self.removed_since_gather;
         let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
             .planners
             .par_iter_mut()
@@ -438,7 +450,7 @@ impl Simulation {
                         return None;
                     }
                     perceived.limit = planner.max_observed().unwrap_or(usize::MAX);
-                    observe_into(world, &snap, i, perceived, seen, others);
+                    observe_into(world, &snap, i, perceived, removed, seen, others);
                     let spec = &world.agents[i];
                     let obs = Observation {
                         step,
@@ -447,7 +459,7 @@ impl Simulation {
                         ego: EgoView {
                             id: spec.id,
                             state: world.states[i],
-                            velocity: snap.velocities[i],
+                            velocity: snap.bodies[i].velocity,
                             radius: spec.radius,
                             goal: spec.goal,
                             limits: spec.limits,
@@ -566,6 +578,7 @@ impl Simulation {
                 OnGoal::Remove => {
                     s.v = 0.0;
                     self.world.status[i] = AgentStatus::Removed;
+                    self.removed_since_gather = true;
                 }
                 OnGoal::Continue => {}
             }
@@ -587,6 +600,7 @@ impl Simulation {
         let step = w.step;
         let max_r = w.agents.iter().map(|a| a.radius).fold(0.0f64, f64::max);
         self.grid = self.build_grid();
+        self.removed_since_gather = false;
         let grid = &self.grid;
         // Each agent updates only its own metrics, so agents are checked in parallel; the
         // events are sorted below, so the threads' order does not matter. The same scan
@@ -616,16 +630,20 @@ impl Simulation {
                 // As `SpatialGrid::for_each_within` tests (square root only near the rim).
                 let contact_reject = contact_radius * contact_radius * (1.0 + 1e-12);
                 let viewer = Viewer::new(w, i);
+                let range = w.agents[i].perception.range;
                 let sight_radius = if track {
                     viewer.start_radius(perceived.limit, &perceived.nearest)
                 } else {
                     0.0
                 };
-                let sight_sq = sight_radius * sight_radius;
                 let gathered = &mut perceived.gathered;
                 gathered.clear();
                 // Padded so that both tests below see every point they would on their own.
                 let radius = contact_radius.max(sight_radius) * (1.0 + 1e-9);
+                // Everything within it is a candidate, up to the perception range (a
+                // search from it finds the same nearest as one from `sight_radius`).
+                let gather_radius = radius.min(range);
+                let gather_sq = gather_radius * gather_radius;
                 grid.for_each_within_sq(pi, radius, |j, d2| {
                     if j != i && w.status[j].is_present() {
                         gathered.push((d2.to_bits(), j));
@@ -649,12 +667,16 @@ impl Simulation {
                     }
                 }
                 // What is left are the candidates of the next observation.
-                gathered.retain(|&(d2, j)| {
-                    let d2 = f64::from_bits(d2);
-                    track && d2 <= sight_sq && viewer.sees(j, d2)
-                });
-                if track {
-                    perceived.gathered_radius = Some(sight_radius);
+                if !track {
+                    gathered.clear();
+                } else {
+                    if gather_radius < radius || viewer.filters() {
+                        gathered.retain(|&(d2, j)| {
+                            let d2 = f64::from_bits(d2);
+                            d2 <= gather_sq && viewer.sees(j, d2)
+                        });
+                    }
+                    perceived.gathered_radius = Some(gather_radius);
                 }
                 // Obstacles and boundary.
                 let (d_obs, which) = w.map.obstacle_distance(pi);
@@ -743,17 +765,28 @@ impl Simulation {
 /// One step's perception index, built once from the snapshot all agents decide from.
 struct Snapshot<'a> {
     grid: &'a SpatialGrid,
-    /// `states[i].velocity()` for every agent (one sine and cosine each per step).
-    velocities: Vec<Vec2>,
+    /// Every agent as others observe it (one sine and cosine each per step for its
+    /// velocity), side by side so that an observation copies from one array.
+    bodies: &'a [ObservedAgent],
 }
 
-impl<'a> Snapshot<'a> {
-    fn new(w: &World, grid: &'a SpatialGrid) -> Self {
-        Snapshot {
-            grid,
-            velocities: w.states.iter().map(State::velocity).collect(),
-        }
-    }
+/// Refills `bodies` with every agent as others observe it now.
+fn fill_bodies(w: &World, bodies: &mut Vec<ObservedAgent>) {
+    bodies.clear();
+    bodies.extend(
+        w.agents
+            .iter()
+            .zip(&w.states)
+            .zip(&w.status)
+            .map(|((spec, state), status)| ObservedAgent {
+                id: spec.id,
+                state: *state,
+                velocity: state.velocity(),
+                radius: spec.radius,
+                goal_estimate: spec.goal,
+                is_static: *status != AgentStatus::Active,
+            }),
+    );
 }
 
 /// The agents `i` sees, nearest first: within range, not behind an obstacle,
@@ -765,6 +798,7 @@ fn observe(w: &World, snap: &Snapshot, i: usize) -> Vec<ObservedAgent> {
         snap,
         i,
         &mut Perceived::default(),
+        false,
         &mut Vec::new(),
         &mut out,
     );
@@ -828,6 +862,11 @@ impl<'w> Viewer<'w> {
         }
     }
 
+    /// Whether [`Self::sees`] can be false (for someone in range).
+    fn filters(&self) -> bool {
+        self.per.rear_occlusion || self.check_sight
+    }
+
     /// Whether the viewer sees agent `j`, present and at squared distance `d2` (the range
     /// is the caller's).
     #[inline]
@@ -881,6 +920,7 @@ fn observe_into(
     snap: &Snapshot,
     i: usize,
     perceived: &mut Perceived,
+    removed_since_gather: bool,
     seen: &mut Vec<(u64, usize)>,
     out: &mut Vec<ObservedAgent>,
 ) {
@@ -890,8 +930,9 @@ fn observe_into(
     let mut radius = match perceived.gathered_radius.take() {
         Some(radius) => {
             std::mem::swap(seen, &mut perceived.gathered);
-            // Some may have left the scene at their goals since.
-            seen.retain(|&(_, j)| w.status[j].is_present());
+            if removed_since_gather {
+                seen.retain(|&(_, j)| w.status[j].is_present());
+            }
             radius
         }
         None => {
@@ -917,14 +958,7 @@ fn observe_into(
     seen.sort_unstable();
     seen.truncate(limit);
     out.clear();
-    out.extend(seen.iter().map(|&(_, j)| ObservedAgent {
-        id: w.agents[j].id,
-        state: w.states[j],
-        velocity: snap.velocities[j],
-        radius: w.agents[j].radius,
-        goal_estimate: w.agents[j].goal,
-        is_static: w.status[j] != AgentStatus::Active,
-    }));
+    out.extend(seen.iter().map(|&(_, j)| snap.bodies[j]));
     if limit != usize::MAX {
         perceived.nearest.clear();
         perceived.nearest.extend(seen.iter().map(|&(_, j)| j));
