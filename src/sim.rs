@@ -273,8 +273,9 @@ pub struct Simulation {
     last_plans: Vec<Option<Plan>>,
     /// Per agent, what its next observation starts from (see [`Perceived`]).
     perceived: Vec<Perceived>,
-    /// Every agent's position (present or not; queries filter), built by the collision
-    /// check after each move: positions do not change again before the next step reads it.
+    /// The position of every agent present when the collision check built it, after each
+    /// move: positions do not change again before the next step reads it (agents that
+    /// left since are filtered by the queries).
     grid: SpatialGrid,
     /// Every agent as others observe it, refreshed at the start of each step (a buffer
     /// kept so that large crowds do not allocate it each step).
@@ -404,7 +405,7 @@ impl Simulation {
         Ok(observe(&self.world, &snap, id.0))
     }
 
-    /// A grid of every agent's current position, with cells a quarter of the longest
+    /// A grid of every present agent's current position, with cells a quarter of the longest
     /// perception range: a k-nearest search in a crowd then looks at a few small cells, a
     /// full-range one at 9 x 9 cells, a collision check at a few.
     fn build_grid(&self) -> SpatialGrid {
@@ -416,7 +417,11 @@ impl Simulation {
                 .fold(0.0f64, f64::max)
                 .clamp(4.0, 200.0);
         SpatialGrid::build(
-            w.states.iter().enumerate().map(|(i, s)| (i, s.position())),
+            w.states
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| w.status[i].is_present())
+                .map(|(i, s)| (i, s.position())),
             cell,
         )
     }
@@ -638,14 +643,15 @@ impl Simulation {
                 };
                 let gathered = &mut perceived.gathered;
                 gathered.clear();
-                // Padded so that both tests below see every point they would on their own.
-                let radius = contact_radius.max(sight_radius) * (1.0 + 1e-9);
+                // Padded so that the contact test below sees every point it would on its own.
+                let radius = (contact_radius * (1.0 + 1e-9)).max(sight_radius);
                 // Everything within it is a candidate, up to the perception range (a
                 // search from it finds the same nearest as one from `sight_radius`).
                 let gather_radius = radius.min(range);
                 let gather_sq = gather_radius * gather_radius;
+                // The grid holds only agents present now.
                 grid.for_each_within_sq(pi, radius, |j, d2| {
-                    if j != i && w.status[j].is_present() {
+                    if j != i {
                         gathered.push((d2.to_bits(), j));
                     }
                 });
