@@ -6,8 +6,9 @@
 use crate::geometry::Vec2;
 
 /// Points bucketed into cells: columns of width `column_width` (m), each sorted into rows
-/// of height `cell` (m), so that a query reads its columns' starts from a table and finds
-/// its first row with one short search per column.
+/// of height `cell` (m), so that a query reads its columns' starts from a table and its
+/// rows' bounds from a second one (or, when the points spread over too many cells for
+/// that, finds its first row with one short search per column).
 #[derive(Debug, Clone)]
 pub struct SpatialGrid {
     cell: f64,
@@ -20,6 +21,60 @@ pub struct SpatialGrid {
     /// Sorted by (column, row, index); the point is kept beside its keys so that a scan
     /// reads one array.
     entries: Vec<Entry>,
+    /// Where each column's rows start, when the points' box has few enough cells: a
+    /// query then reads its rows' bounds instead of searching each column for them.
+    rows: Option<RowTable>,
+}
+
+/// `start[k * (count + 1) + r]` is the first entry of column `k` whose row is at least
+/// `first + r` (for `r` in `0..=count`, so the last is the column's end).
+#[derive(Debug, Clone)]
+struct RowTable {
+    first: i64,
+    count: usize,
+    start: Vec<u32>,
+}
+
+impl RowTable {
+    /// The table for `entries` sorted by (column, row), if it has at most `max_cells`
+    /// slots.
+    fn build(entries: &[Entry], column_start: &[u32], max_cells: usize) -> Option<Self> {
+        let (lo, hi) = entries.iter().fold((i64::MAX, i64::MIN), |(l, h), e| {
+            (l.min(e.row), h.max(e.row))
+        });
+        let count = usize::try_from(hi.checked_sub(lo)?).ok()?.checked_add(1)?;
+        let columns = column_start.len() - 1;
+        if (count + 1).checked_mul(columns)? > max_cells {
+            return None;
+        }
+        let mut start = Vec::with_capacity((count + 1) * columns);
+        for k in 0..columns {
+            let (mut e, end) = (column_start[k] as usize, column_start[k + 1] as usize);
+            for r in 0..=count as i64 {
+                while e < end && entries[e].row < lo + r {
+                    e += 1;
+                }
+                start.push(e as u32);
+            }
+        }
+        Some(Self {
+            first: lo,
+            count,
+            start,
+        })
+    }
+
+    /// The entries of column `k` with rows in `y0..=y1`.
+    #[inline(always)]
+    fn span(&self, k: usize, y0: i64, y1: i64) -> std::ops::Range<usize> {
+        let slot = |y: i64| y.saturating_sub(self.first).clamp(0, self.count as i64) as usize;
+        let base = k * (self.count + 1);
+        let (from, to) = (
+            self.start[base + slot(y0)],
+            self.start[base + slot(y1.saturating_add(1))],
+        );
+        from as usize..(to as usize).max(from as usize)
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -119,12 +174,14 @@ impl SpatialGrid {
             let run = &mut entries[column_start[k] as usize..column_start[k + 1] as usize];
             run.sort_unstable_by_key(|e| (e.row, e.index));
         }
+        let rows = RowTable::build(&entries, &column_start, 8 * n + 64);
         Self {
             cell,
             column_width,
             x_min,
             column_start,
             entries,
+            rows,
         }
     }
 
@@ -183,6 +240,14 @@ impl SpatialGrid {
             floor_key((center.y - pad) / self.cell),
             floor_key((center.y + pad) / self.cell),
         );
+        if let Some(rows) = &self.rows {
+            for k in first..=last {
+                self.entries[rows.span(k as usize, y0, y1)]
+                    .iter()
+                    .for_each(&mut visit);
+            }
+            return;
+        }
         for k in first..=last {
             let k = k as usize;
             let run =
@@ -262,6 +327,32 @@ mod tests {
             &[(Vec2::new(0.0, 0.0), 3.0), (Vec2::new(3.0, -6.0), 6.0)],
         );
         assert_matches_brute_force(&[], 3.0, &[(Vec2::new(0.0, 0.0), 10.0)]);
+    }
+
+    #[test]
+    fn the_row_table_visits_what_the_column_search_visits() {
+        // Same entries in the same order (callers' results depend on the order), with the
+        // table and with the per-column search it replaces; queries inside, on and beyond
+        // the points' box.
+        let pts = uniform(300, 99, 15.0);
+        let with_table = SpatialGrid::build(pts.iter().copied().enumerate(), 2.0);
+        assert!(with_table.rows.is_some());
+        let without = SpatialGrid {
+            rows: None,
+            ..with_table.clone()
+        };
+        let visits = |g: &SpatialGrid, c: Vec2, r: f64| {
+            let mut seen = Vec::new();
+            g.for_each_within_sq(c, r, |i, d2| seen.push((i, d2.to_bits())));
+            seen
+        };
+        let centres = uniform(40, 5, 25.0);
+        for (q, &c) in centres.iter().enumerate() {
+            for r in [0.0, 0.7, 2.0, 4.5, 11.0, 60.0] {
+                let got = visits(&with_table, c, r);
+                assert_eq!(got, visits(&without, c, r), "query {q} at {c:?} radius {r}");
+            }
+        }
     }
 
     #[test]
