@@ -650,11 +650,7 @@ impl Simulation {
                 let gather_radius = radius.min(range);
                 let gather_sq = gather_radius * gather_radius;
                 // The grid holds only agents present now.
-                grid.for_each_within_sq(pi, radius, |j, d2| {
-                    if j != i {
-                        gathered.push((d2.to_bits(), j));
-                    }
-                });
+                grid.gather_within_sq(pi, radius, i, gathered);
                 for &(d2, j) in gathered.iter() {
                     let d2 = f64::from_bits(d2);
                     if d2 <= contact_reject {
@@ -906,12 +902,8 @@ impl<'w> Viewer<'w> {
     /// Every present agent it sees within `radius`, as (squared distance bits, index).
     fn scan(&self, grid: &SpatialGrid, radius: f64, seen: &mut Vec<(u64, usize)>) {
         seen.clear();
-        grid.for_each_within_sq(self.p, radius, |j, d2| {
-            if j != self.i && self.w.status[j].is_present() && self.sees(j, d2) {
-                // Non-negative floats order as their bit patterns: an integer key.
-                seen.push((d2.to_bits(), j));
-            }
-        });
+        grid.gather_within_sq(self.p, radius, self.i, seen);
+        seen.retain(|&(d2, j)| self.w.status[j].is_present() && self.sees(j, f64::from_bits(d2)));
     }
 }
 

@@ -216,12 +216,48 @@ impl SpatialGrid {
         });
     }
 
+    /// Appends `(squared distance bits, index)` for every point except `skip` whose
+    /// squared distance from `center` is at most `radius * radius` (the points of
+    /// [`Self::for_each_within_sq`], in its order). Without a branch per point: whether
+    /// one passes is a coin toss in a crowd, and mispredicted branches cost more there
+    /// than the writes of the points that do not.
+    pub fn gather_within_sq(
+        &self,
+        center: Vec2,
+        radius: f64,
+        skip: usize,
+        out: &mut Vec<(u64, usize)>,
+    ) {
+        let r2 = radius * radius;
+        self.runs(center, radius, |run| {
+            if run.is_empty() {
+                return; // most, where agents are sparse
+            }
+            let mut len = out.len();
+            out.resize(len + run.len(), (0, 0));
+            for e in run {
+                let d2 = (e.point - center).norm_squared();
+                // Non-negative floats order as their bit patterns: an integer key.
+                out[len] = (d2.to_bits(), e.index);
+                len += usize::from((d2 <= r2) & (e.index != skip));
+            }
+            out.truncate(len);
+        });
+    }
+
     /// Visits every entry in the cells that a disc of `radius` about `center` touches
     /// (a superset of the points within it).
     #[inline(always)]
     fn scan(&self, center: Vec2, radius: f64, mut visit: impl FnMut(&Entry)) {
+        self.runs(center, radius, |run| run.iter().for_each(&mut visit));
+    }
+
+    /// Calls `f` with runs of entries that together are every entry in the cells that a
+    /// disc of `radius` about `center` touches, in (column, row, index) order.
+    #[inline(always)]
+    fn runs(&self, center: Vec2, radius: f64, mut f: impl FnMut(&[Entry])) {
         if !radius.is_finite() {
-            self.entries.iter().for_each(visit);
+            f(&self.entries);
             return;
         }
         // The box is padded so that rounding in `center - radius` cannot drop a cell.
@@ -240,24 +276,16 @@ impl SpatialGrid {
             floor_key((center.y - pad) / self.cell),
             floor_key((center.y + pad) / self.cell),
         );
-        if let Some(rows) = &self.rows {
-            for k in first..=last {
-                self.entries[rows.span(k as usize, y0, y1)]
-                    .iter()
-                    .for_each(&mut visit);
-            }
-            return;
-        }
         for k in first..=last {
             let k = k as usize;
-            let run =
-                &self.entries[self.column_start[k] as usize..self.column_start[k + 1] as usize];
-            let from = run.partition_point(|e| e.row < y0);
-            for e in &run[from..] {
-                if e.row > y1 {
-                    break;
-                }
-                visit(e);
+            if let Some(rows) = &self.rows {
+                f(&self.entries[rows.span(k, y0, y1)]);
+            } else {
+                let run =
+                    &self.entries[self.column_start[k] as usize..self.column_start[k + 1] as usize];
+                let from = run.partition_point(|e| e.row < y0);
+                let to = from + run[from..].iter().take_while(|e| e.row <= y1).count();
+                f(&run[from..to]);
             }
         }
     }
@@ -296,6 +324,24 @@ mod tests {
                 assert_eq!(d2, (pts[i] - c).norm_squared());
                 got_sq.push(i);
             });
+            // The gathering finds the same, in the same order, less the one it skips
+            // (appended to what the buffer held).
+            for skip in [0, pts.len() / 2] {
+                let mut gathered = vec![(7, usize::MAX)];
+                grid.gather_within_sq(c, r, skip, &mut gathered);
+                let want: Vec<(u64, usize)> = std::iter::once((7, usize::MAX))
+                    .chain(
+                        got_sq
+                            .iter()
+                            .filter(|&&i| i != skip)
+                            .map(|&i| ((pts[i] - c).norm_squared().to_bits(), i)),
+                    )
+                    .collect();
+                assert_eq!(
+                    gathered, want,
+                    "gathered at {c:?} radius {r} skipping {skip}"
+                );
+            }
             got_sq.sort();
             let want_sq: Vec<usize> = (0..pts.len())
                 .filter(|&i| (pts[i] - c).norm_squared() <= r * r)
