@@ -927,7 +927,11 @@ fn observe_into(
     let mut viewer = None;
     let mut radius = match perceived.gathered_radius.take() {
         Some(radius) => {
-            std::mem::swap(seen, &mut perceived.gathered);
+            // Copied, not swapped: a swapped buffer would wander to other agents and
+            // threads, and on two threads its cache lines with it (dense crossing 0.24 ->
+            // 0.21 ms).
+            seen.clear();
+            seen.extend_from_slice(&perceived.gathered);
             if removed_since_gather {
                 seen.retain(|&(_, j)| w.status[j].is_present());
             }
