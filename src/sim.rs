@@ -1,10 +1,11 @@
 //! The world (data) and its two-phase step (pipeline).
 //!
 //! Each [`Simulation::step`]: (1) every active agent observes one snapshot and its
-//! planner decides, in parallel; (2) all controls are applied at once (in parallel, each
-//! agent writing only its own entries); (3) collisions, goals and the end of the episode
-//! are checked. Nothing in phase 1 sees a result of phase 2, and events are reported in
-//! agent order, so the outcome does not depend on thread count or order.
+//! planner decides; (2) its control is applied into a second state buffer (1 and 2 in one
+//! parallel pass, each agent writing only its own entries), which becomes the world's
+//! states once all have moved; (3) collisions, goals and the end of the episode are
+//! checked. Nothing in phase 1 sees a result of phase 2, and events are reported in agent
+//! order, so the outcome does not depend on thread count or order.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -271,6 +272,8 @@ pub struct Simulation {
     world: World,
     planners: Vec<Box<dyn Planner>>,
     last_plans: Vec<Option<Plan>>,
+    /// Where each agent moves this step, swapped with `world.states` once all have moved.
+    next_states: Vec<State>,
     /// Per agent, what its next observation starts from (see [`Perceived`]).
     perceived: Vec<Perceived>,
     /// The position of every agent present when the collision check built it, after each
@@ -324,6 +327,7 @@ impl Simulation {
             },
             planners,
             last_plans: vec![None; n],
+            next_states: Vec::new(),
             perceived: vec![Perceived::default(); n],
             grid: SpatialGrid::build(std::iter::empty(), 1.0),
             bodies: Vec::new(),
@@ -333,6 +337,7 @@ impl Simulation {
             contacts: Vec::new(),
             end: None,
         };
+        sim.next_states.clone_from(&sim.world.states);
         sim.check_collisions();
         let all_at_goal = sim.check_goals();
         sim.check_end(false, all_at_goal);
@@ -439,19 +444,27 @@ impl Simulation {
             bodies: &self.bodies,
         };
 
-        // Phase 1: every active agent decides from the same snapshot.
+        // Every active agent decides from the same snapshot, then moves, writing where to
+        // into `next_states`: no one sees another's move before all have decided, and one
+        // parallel pass does both (on two threads each pass costs a wake-up). Failures are
+        // reported after, in agent order.
         let world = &self.world;
         let removed = self.removed_since_gather;
-        let decisions: Vec<Option<Result<Plan, PlannerError>>> = self
+        let failures: Vec<(usize, PlannerError, State)> = self
             .planners
             .par_iter_mut()
             .zip(self.perceived.par_iter_mut())
+            .zip(self.last_plans.par_iter_mut())
+            .zip(self.metrics.par_iter_mut())
+            .zip(self.next_states.par_iter_mut())
             .enumerate()
             // Perception buffers per rayon job, reused across its agents.
             .map_init(
                 || (Vec::<(u64, usize)>::new(), Vec::new()),
-                |(seen, others), (i, (planner, perceived))| {
+                |(seen, others), (i, ((((planner, perceived), last_plan), m), next))| {
+                    let before = world.states[i];
                     if world.status[i] != AgentStatus::Active {
+                        *next = before;
                         return None;
                     }
                     perceived.limit = planner.max_observed().unwrap_or(usize::MAX);
@@ -463,7 +476,7 @@ impl Simulation {
                         dt,
                         ego: EgoView {
                             id: spec.id,
-                            state: world.states[i],
+                            state: before,
                             velocity: snap.bodies[i].velocity,
                             radius: spec.radius,
                             goal: spec.goal,
@@ -473,61 +486,46 @@ impl Simulation {
                         others,
                         map: &world.map,
                     };
-                    let result = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
+                    let decision = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
                         .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
-                    Some(result)
+                    let moved = decision.and_then(|plan| {
+                        let after = spec
+                            .dynamics
+                            .step(&before, &plan.control, &spec.limits, dt)
+                            .map_err(|e| PlannerError(format!("unusable control: {e}")))?;
+                        if !after.is_finite() {
+                            return Err(PlannerError("control drove the state non-finite".into()));
+                        }
+                        Ok((plan, after))
+                    });
+                    let (after, failure) = match moved {
+                        Ok((plan, after)) => {
+                            if let Some(old) = last_plan.replace(plan) {
+                                planner.recycle(old);
+                            }
+                            (after, None)
+                        }
+                        Err(e) => {
+                            *last_plan = None;
+                            m.planner_errors += 1;
+                            let brake = spec.dynamics.brake(&before, &spec.limits, dt);
+                            let after = match spec.dynamics.step(&before, &brake, &spec.limits, dt)
+                            {
+                                Ok(s) if s.is_finite() => s,
+                                // Cannot brake sensibly (absurd dt or limits): stand still.
+                                _ => State { v: 0.0, ..before },
+                            };
+                            (after, Some((i, e, before)))
+                        }
+                    };
+                    m.path_length += (after.position() - before.position()).norm();
+                    *next = after;
+                    failure
                 },
             )
+            .flatten()
             .collect();
-
-        // Phase 2: all move, each agent on its own; failures are reported after, in agent
-        // order.
-        let agents = &self.world.agents;
-        let failures: Vec<(usize, PlannerError, State)> = decisions
-            .into_par_iter()
-            .zip(self.world.states.par_iter_mut())
-            .zip(self.last_plans.par_iter_mut())
-            .zip(self.planners.par_iter_mut())
-            .zip(self.metrics.par_iter_mut())
-            .enumerate()
-            .filter_map(|(i, ((((decision, state), last_plan), planner), m))| {
-                let decision = decision?;
-                let spec = &agents[i];
-                let before = *state;
-                let moved = decision.and_then(|plan| {
-                    let next = spec
-                        .dynamics
-                        .step(&before, &plan.control, &spec.limits, dt)
-                        .map_err(|e| PlannerError(format!("unusable control: {e}")))?;
-                    if !next.is_finite() {
-                        return Err(PlannerError("control drove the state non-finite".into()));
-                    }
-                    Ok((plan, next))
-                });
-                let (next, failure) = match moved {
-                    Ok((plan, next)) => {
-                        if let Some(old) = last_plan.replace(plan) {
-                            planner.recycle(old);
-                        }
-                        (next, None)
-                    }
-                    Err(e) => {
-                        *last_plan = None;
-                        m.planner_errors += 1;
-                        let brake = spec.dynamics.brake(&before, &spec.limits, dt);
-                        let next = match spec.dynamics.step(&before, &brake, &spec.limits, dt) {
-                            Ok(s) if s.is_finite() => s,
-                            // Cannot brake sensibly (absurd dt or limits): stand still.
-                            _ => State { v: 0.0, ..before },
-                        };
-                        (next, Some((i, e, before)))
-                    }
-                };
-                m.path_length += (next.position() - before.position()).norm();
-                *state = next;
-                failure
-            })
-            .collect();
+        std::mem::swap(&mut self.world.states, &mut self.next_states);
         let planner_failed = !failures.is_empty();
         for (i, e, state) in failures {
             tracing::warn!(agent = i, step, "planner failed, braking: {e}");
