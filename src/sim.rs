@@ -329,7 +329,7 @@ impl Simulation {
             last_plans: vec![None; n],
             next_states: Vec::new(),
             perceived: vec![Perceived::default(); n],
-            grid: SpatialGrid::build(std::iter::empty(), 1.0),
+            grid: SpatialGrid::build(std::iter::empty(), 1.0, 1.0),
             bodies: Vec::new(),
             removed_since_gather: false,
             metrics: vec![AgentMetrics::new(); n],
@@ -410,24 +410,27 @@ impl Simulation {
         Ok(observe(&self.world, &snap, id.0))
     }
 
-    /// A grid of every present agent's current position, with cells a quarter of the longest
-    /// perception range: a k-nearest search in a crowd then looks at a few small cells, a
-    /// full-range one at 9 x 9 cells, a collision check at a few.
+    /// A grid of every present agent's current position, in columns as wide as the longest
+    /// perception range and rows an eighth of it: a full-range search touches 3 columns, a
+    /// k-nearest search or a collision check in a crowd 2 or 3, and each column's rows
+    /// near the query are short (of the shapes tried, the fewest instructions per step
+    /// in RVO2's Circle while sparse, and within 2% of the fewest in its dense crossing).
     fn build_grid(&self) -> SpatialGrid {
         let w = &self.world;
-        let cell = 0.25
-            * w.agents
-                .iter()
-                .map(|a| a.perception.range)
-                .fold(0.0f64, f64::max)
-                .clamp(4.0, 200.0);
+        let range = w
+            .agents
+            .iter()
+            .map(|a| a.perception.range)
+            .fold(0.0f64, f64::max)
+            .clamp(4.0, 200.0);
         SpatialGrid::build(
             w.states
                 .iter()
                 .enumerate()
                 .filter(|&(i, _)| w.status[i].is_present())
                 .map(|(i, s)| (i, s.position())),
-            cell,
+            range / 8.0,
+            range,
         )
     }
 

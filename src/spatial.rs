@@ -12,7 +12,7 @@ use crate::geometry::Vec2;
 #[derive(Debug, Clone)]
 pub struct SpatialGrid {
     cell: f64,
-    /// `cell`, or wider when the points spread over more than [`max_columns`] cells.
+    /// As asked, or wider when the points spread over more than [`max_columns`] columns.
     column_width: f64,
     /// Key of the first column.
     x_min: i64,
@@ -101,14 +101,18 @@ fn floor_key(v: f64) -> i64 {
 }
 
 impl SpatialGrid {
-    /// Buckets `points` (each with the index that queries report). `cell` should be
-    /// about the usual query radius.
-    pub fn build(points: impl IntoIterator<Item = (usize, Vec2)>, cell: f64) -> Self {
-        let cell = if cell.is_finite() && cell > 0.0 {
-            cell
-        } else {
-            1.0
-        };
+    /// Buckets `points` (each with the index that queries report) into columns of
+    /// `column_width` (m) and rows of `cell` (m); widths that are not positive and finite
+    /// count as 1 m. Each column a query touches costs a lookup, each point in them a
+    /// test: where points are sparse, wide columns keep queries cheap, and short rows keep
+    /// the points tested close to those inside.
+    pub fn build(
+        points: impl IntoIterator<Item = (usize, Vec2)>,
+        cell: f64,
+        column_width: f64,
+    ) -> Self {
+        let usable = |w: f64| if w.is_finite() && w > 0.0 { w } else { 1.0 };
+        let (cell, mut column_width) = (usable(cell), usable(column_width));
         let mut entries: Vec<Entry> = points
             .into_iter()
             .map(|(index, point)| Entry {
@@ -123,10 +127,9 @@ impl SpatialGrid {
                 (l.min(e.point.x), h.max(e.point.x))
             });
         let n = entries.len();
-        let mut column_width = cell;
         if !(hi - lo).is_finite() {
             column_width = f64::INFINITY; // no points, or spread beyond f64: one column
-        } else if (hi - lo) / cell >= (max_columns(n) - 2) as f64 {
+        } else if (hi - lo) / column_width >= (max_columns(n) - 2) as f64 {
             column_width = (hi - lo) / (max_columns(n) - 2) as f64;
         }
         // Keys saturate for far-out points (`as` casts do), so differences of keys
@@ -307,7 +310,19 @@ mod tests {
     }
 
     fn assert_matches_brute_force(pts: &[Vec2], cell: f64, queries: &[(Vec2, f64)]) {
-        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), cell);
+        // Square cells, and columns wider than rows as the simulation builds them.
+        for width in [cell, 8.0 * cell] {
+            assert_grid_matches_brute_force(pts, cell, width, queries);
+        }
+    }
+
+    fn assert_grid_matches_brute_force(
+        pts: &[Vec2],
+        cell: f64,
+        width: f64,
+        queries: &[(Vec2, f64)],
+    ) {
+        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), cell, width);
         for &(c, r) in queries {
             let mut got = Vec::new();
             grid.for_each_within(c, r, |i, d| {
@@ -381,22 +396,24 @@ mod tests {
         // table and with the per-column search it replaces; queries inside, on and beyond
         // the points' box.
         let pts = uniform(300, 99, 15.0);
-        let with_table = SpatialGrid::build(pts.iter().copied().enumerate(), 2.0);
-        assert!(with_table.rows.is_some());
-        let without = SpatialGrid {
-            rows: None,
-            ..with_table.clone()
-        };
-        let visits = |g: &SpatialGrid, c: Vec2, r: f64| {
-            let mut seen = Vec::new();
-            g.for_each_within_sq(c, r, |i, d2| seen.push((i, d2.to_bits())));
-            seen
-        };
-        let centres = uniform(40, 5, 25.0);
-        for (q, &c) in centres.iter().enumerate() {
-            for r in [0.0, 0.7, 2.0, 4.5, 11.0, 60.0] {
-                let got = visits(&with_table, c, r);
-                assert_eq!(got, visits(&without, c, r), "query {q} at {c:?} radius {r}");
+        for width in [2.0, 16.0] {
+            let with_table = SpatialGrid::build(pts.iter().copied().enumerate(), 2.0, width);
+            assert!(with_table.rows.is_some());
+            let without = SpatialGrid {
+                rows: None,
+                ..with_table.clone()
+            };
+            let visits = |g: &SpatialGrid, c: Vec2, r: f64| {
+                let mut seen = Vec::new();
+                g.for_each_within_sq(c, r, |i, d2| seen.push((i, d2.to_bits())));
+                seen
+            };
+            let centres = uniform(40, 5, 25.0);
+            for (q, &c) in centres.iter().enumerate() {
+                for r in [0.0, 0.7, 2.0, 4.5, 11.0, 60.0] {
+                    let got = visits(&with_table, c, r);
+                    assert_eq!(got, visits(&without, c, r), "query {q} at {c:?} radius {r}");
+                }
             }
         }
     }
@@ -411,7 +428,7 @@ mod tests {
                 .iter()
                 .map(|p| p + Vec2::new(3e6, -2e6)),
         );
-        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), 3.0);
+        let grid = SpatialGrid::build(pts.iter().copied().enumerate(), 3.0, 3.0);
         assert!(grid.column_width > 3.0);
         assert!(grid.column_start.len() <= max_columns(pts.len()) + 1);
         assert_matches_brute_force(
