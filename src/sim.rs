@@ -652,6 +652,7 @@ impl Simulation {
                 let gather_sq = gather_radius * gather_radius;
                 // The grid holds only agents present now.
                 grid.gather_within_sq(pi, radius, i, gathered);
+                let first = new_events.len();
                 for &(d2, j) in gathered.iter() {
                     let d2 = f64::from_bits(d2);
                     if d2 <= contact_reject {
@@ -669,6 +670,8 @@ impl Simulation {
                         }
                     }
                 }
+                // In contact order (the grid's is not), so that the pieces arrive sorted.
+                new_events[first..].sort_unstable_by_key(|e| e.1);
                 // What is left are the candidates of the next observation.
                 if !track {
                     gathered.clear();
@@ -704,14 +707,17 @@ impl Simulation {
                 a.append(&mut b);
                 a
             });
-        // In agent and contact order, whatever order the grid visited them in.
+        // In agent and contact order, whichever thread found them (each agent's are sorted,
+        // and the pieces come in agent order, so this only checks that they are).
         new_events.sort_by_key(|e| (e.0, e.1));
         new_events.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
-        // Sorted, so that a contact that continues is found by bisection.
+        // Both sorted: walked together to find the contacts that continue.
         let contacts: Vec<(usize, Contact)> = new_events.iter().map(|e| (e.0, e.1)).collect();
+        let mut last = self.contacts.iter().peekable();
         let mut collided = false;
         for (i, c, pos) in new_events {
-            if self.contacts.binary_search(&(i, c)).is_ok() {
+            while last.next_if(|&&old| old < (i, c)).is_some() {}
+            if last.next_if_eq(&&(i, c)).is_some() {
                 continue; // contact continues; recorded when it began
             }
             collided = true;

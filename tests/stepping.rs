@@ -74,6 +74,69 @@ fn on_collision_continue_records_contact_once_and_goes_on() {
     assert!(sim.metrics()[0].reached_step.is_some());
 }
 
+/// A contact that continues is not new, whichever contacts end or begin around it: c and d
+/// meet and stay touching; meanwhile a and b (earlier in contact order) meet and pass
+/// through each other, so their contact begins and ends while c-d goes on.
+#[test]
+fn continuing_contacts_are_recorded_once_while_others_end_and_begin() {
+    use std::f64::consts::PI;
+    let agent = |name: &str, x: f64, y: f64, heading: f64| {
+        format!(
+            "  - {{name: {name}, profile: external, start: {{position: [{x}, {y}], heading: {heading}}}, goal: {{position: [9, 9]}}}}\n"
+        )
+    };
+    let agents = [
+        agent("a", -1.0, 0.0, 0.0),
+        agent("b", 1.0, 0.0, PI),
+        agent("c", -0.5, 5.0, 0.0),
+        agent("d", 0.5, 5.0, PI),
+    ]
+    .concat();
+    let yaml = common::open_scene("on_collision: continue", &agents);
+    let mut sim = common::scene(&yaml).unwrap().simulation().unwrap();
+    let accelerate = |a| Control::Unicycle { a, w: 0.0 };
+    let gap = |sim: &ipgsim::Simulation, i: usize, j: usize| {
+        let s = &sim.world().states;
+        (s[i].position() - s[j].position()).norm() - 0.7
+    };
+    let mut c_d_stopping = false;
+    let mut a_b_touched = false;
+    for k in 0..40 {
+        // a and b speed up to 1 m/s, then coast through each other.
+        for i in 0..2 {
+            sim.set_control(AgentId(i), accelerate(if k < 10 { 1.0 } else { 0.0 }))
+                .unwrap();
+        }
+        // c and d creep together, then brake (no command) while overlapping.
+        c_d_stopping |= gap(&sim, 2, 3) < -0.08;
+        if !c_d_stopping {
+            for i in 2..4 {
+                sim.set_control(AgentId(i), accelerate(if k < 3 { 1.0 } else { 0.0 }))
+                    .unwrap();
+            }
+        }
+        sim.step();
+        a_b_touched |= gap(&sim, 0, 1) < 0.0;
+    }
+    assert!(
+        a_b_touched && gap(&sim, 0, 1) > 0.0,
+        "a and b met and parted"
+    );
+    assert!(gap(&sim, 2, 3) < 0.0, "c and d still touch");
+    let pairs: Vec<(usize, usize)> = sim
+        .events()
+        .iter()
+        .filter(|e| e.kind == EventKind::AgentCollision)
+        .map(|e| (e.agents[0].0, e.agents[1].0))
+        .collect();
+    assert_eq!(
+        pairs,
+        [(2, 3), (0, 1)],
+        "each contact once, when it began: {:?}",
+        sim.events()
+    );
+}
+
 #[test]
 fn on_collision_freeze_stops_the_agents_involved() {
     let yaml = common::open_scene(
@@ -133,7 +196,7 @@ fn on_goal_continue_keeps_the_agent_going_until_all_are_at_their_goals() {
             .filter(|e| e.kind == EventKind::GoalReached && e.agents == [AgentId(0)])
             .count()
     };
-    let mut drive = |sim: &mut ipgsim::Simulation, a: f64| {
+    let drive = |sim: &mut ipgsim::Simulation, a: f64| {
         sim.set_control(AgentId(0), Control::Unicycle { a, w: 0.0 })
             .unwrap();
         assert!(sim.step(), "the episode goes on while the learner is away");
