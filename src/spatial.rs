@@ -50,8 +50,9 @@ impl RowTable {
         let mut start = Vec::with_capacity((count + 1) * columns);
         for k in 0..columns {
             let (mut e, end) = (column_start[k] as usize, column_start[k + 1] as usize);
-            for r in 0..=count as i64 {
-                while e < end && entries[e].row < lo + r {
+            for r in 0..=count {
+                // `row - lo` cannot overflow (`hi - lo` did not); `lo + r` could.
+                while e < end && ((entries[e].row - lo) as usize) < r {
                     e += 1;
                 }
                 start.push(e as u32);
@@ -67,12 +68,13 @@ impl RowTable {
     /// The entries of column `k` with rows in `y0..=y1`.
     #[inline(always)]
     fn span(&self, k: usize, y0: i64, y1: i64) -> std::ops::Range<usize> {
-        let slot = |y: i64| y.saturating_sub(self.first).clamp(0, self.count as i64) as usize;
+        // Rows from the first at least `y0` to the last at most `y1` (not `y1 + 1`, which
+        // saturates at the top of the keys).
+        let count = self.count as i64;
+        let first = y0.saturating_sub(self.first).clamp(0, count) as usize;
+        let end = (y1.saturating_sub(self.first).clamp(-1, count - 1) + 1) as usize;
         let base = k * (self.count + 1);
-        let (from, to) = (
-            self.start[base + slot(y0)],
-            self.start[base + slot(y1.saturating_add(1))],
-        );
+        let (from, to) = (self.start[base + first], self.start[base + end]);
         from as usize..(to as usize).max(from as usize)
     }
 }
@@ -464,6 +466,15 @@ mod tests {
         assert_matches_brute_force(&pts, 3.0, &queries);
         assert_matches_brute_force(&pts[..2], 200.0, &queries);
         assert_matches_brute_force(&pts[3..5], 3.0, &queries);
+        // All in the last row key: a row table one row high at the top of the keys.
+        assert_matches_brute_force(
+            &[Vec2::new(0.0, 1e300), Vec2::new(1.0, 1e300)],
+            3.0,
+            &[
+                (Vec2::new(0.0, 1e300), 5.0),
+                (Vec2::new(0.0, 0.0), f64::MAX),
+            ],
+        );
     }
 
     #[test]
