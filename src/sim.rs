@@ -280,8 +280,9 @@ pub struct Simulation {
     /// move: positions do not change again before the next step reads it (agents that
     /// left since are filtered by the queries).
     grid: SpatialGrid,
-    /// Every agent as others observe it, refreshed at the start of each step (a buffer
-    /// kept so that large crowds do not allocate it each step).
+    /// Every agent as others observe it, as the world is now: refreshed once the step's
+    /// collisions and goals have settled states and status (a buffer kept so that large
+    /// crowds do not allocate it each step).
     bodies: Vec<ObservedAgent>,
     /// Whether an agent left the scene since the collision check gathered the next
     /// observations' candidates (they must then be filtered again).
@@ -341,6 +342,7 @@ impl Simulation {
         sim.check_collisions();
         let all_at_goal = sim.check_goals();
         sim.check_end(false, all_at_goal);
+        fill_bodies(&sim.world, &mut sim.bodies);
         Ok(sim)
     }
 
@@ -401,11 +403,9 @@ impl Simulation {
         if id.0 >= self.world.agents.len() {
             return Err(SimError::NoSuchAgent(id));
         }
-        let mut bodies = Vec::new();
-        fill_bodies(&self.world, &mut bodies);
         let snap = Snapshot {
             grid: &self.grid,
-            bodies: &bodies,
+            bodies: &self.bodies,
         };
         Ok(observe(&self.world, &snap, id.0))
     }
@@ -441,7 +441,6 @@ impl Simulation {
         }
         let dt = self.settings.dt;
         let step = self.world.step;
-        fill_bodies(&self.world, &mut self.bodies);
         let snap = Snapshot {
             grid: &self.grid,
             bodies: &self.bodies,
@@ -548,6 +547,7 @@ impl Simulation {
         self.check_collisions();
         let all_at_goal = self.check_goals();
         self.check_end(planner_failed, all_at_goal);
+        fill_bodies(&self.world, &mut self.bodies);
         true
     }
 
