@@ -18,11 +18,9 @@ fn main() {
         agents: Some(3),
         seeds: 0..seeds,
         out: dir.path().join("eval"),
-        ablate: vec![],
         steps: Some(400),
         solo: false,
-        metrics: Default::default(),
-        progress: false,
+        ..Default::default()
     };
     let t = Instant::now();
     let r = evaluate(&opts).expect("evaluation");

@@ -9,10 +9,7 @@ use ipgsim::ilqr::{Settings, Workspace, solve};
 use ipgsim::ipg::reference;
 
 fn main() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference/ipg_game_T20.json"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ipg_game_T20.json");
     match std::fs::read_to_string(path) {
         Ok(text) => {
             let r = reference::parse(&text).expect("reference game");

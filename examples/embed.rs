@@ -1,5 +1,7 @@
 //! Embedding ipgsim the way a user crate does: define a planner type and its config with
-//! typetag, load a scene that names it, step the world and read the states.
+//! typetag, load a scene that names it, step the world and read the states. It uses only
+//! `ipgsim` (which re-exports `serde` and `typetag`), so a user's Cargo.toml needs nothing
+//! else.
 //!
 //! ```sh
 //! cargo run --example embed
@@ -7,16 +9,17 @@
 //! cargo build -p social_force && cargo run --example embed -- target/debug/libsocial_force.so
 //! ```
 
-use ipgsim::planner::{
-    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError,
+use ipgsim::serde::{Deserialize, Serialize};
+use ipgsim::typetag;
+use ipgsim::{
+    AgentId, BuildContext, ConfigError, Control, Observation, Plan, Planner, PlannerConfig,
+    PlannerError, Registry, Scene,
 };
-use ipgsim::{AgentId, Control, Scene};
-use serde::{Deserialize, Serialize};
 
 /// `cruise`: heads for the goal at `speed`, and waits while someone is within `gap`
 /// metres ahead (surface to surface).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(crate = "ipgsim::serde", deny_unknown_fields)]
 struct CruiseConfig {
     /// Cruising speed (m/s). Default 1.0.
     #[serde(default = "default_speed")]
@@ -87,9 +90,11 @@ agents:
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut yaml = SCENE.to_string();
+    // The planner types scenes may name: those linked into this program (`cruise` too).
+    let mut registry = Registry::linked();
     if let Some(plugin) = std::env::args().nth(1) {
         // A plugin's planner types are named in scenes like any other.
-        let lib = ipgsim::plugin::load(&plugin)?;
+        let lib = registry.load_plugin(&plugin)?;
         println!(
             "loaded plugin {} {} with {:?}",
             lib.name, lib.version, lib.types
@@ -97,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         yaml.push_str("  - {name: walker, planner: {type: social_force}, start: {position: [-4.0, 2.0]}, goal: {position: [-4.0, -1.5]}}\n");
     }
     // Profiles (`profile: blind`) are looked up beside the scene folder, then built in.
-    let scene = Scene::from_yaml(&yaml, "embed_demo", None)?;
+    let scene = Scene::from_yaml_with(&yaml, "embed_demo", None, &registry)?;
     let mut sim = scene.simulation()?;
     while sim.step() {
         if sim.world().step % 20 == 0 {

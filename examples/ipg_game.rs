@@ -1,6 +1,6 @@
 //! Solves one imagined potential game given in the reference JSON format.
 //!
-//! `cargo run --release --example ipg_game -- FILE [--horizon N] [--repeat K]`
+//! `cargo run --release --example ipg_game -- tests/data/ipg_game_T20.json [--horizon N] [--repeat K]`
 //! prints `cost=<f64> iterations=<n> median_ms=<f64>` (median over K solves from zero
 //! controls, single thread).
 

@@ -2,15 +2,20 @@
 //!
 //! `cargo run --release --example trace -- SCENE [EVERY] [SEED]`
 
-use ipgsim::{AgentId, app};
+use ipgsim::{AgentId, Scene};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let seed = args.get(2).and_then(|s| s.parse().ok());
-    let scene = app::load_scene(args.first().map(String::as_str), seed, None).unwrap_or_else(|e| {
+    let name = args
+        .first()
+        .map_or(ipgsim::builtin::DEFAULT_SCENARIO, String::as_str);
+    let mut scene = Scene::load(name).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(2)
     });
+    if let Some(seed) = args.get(2).and_then(|s| s.parse().ok()) {
+        scene.set_seed(seed);
+    }
     let every: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let mut sim = scene.simulation().unwrap_or_else(|e| {
         eprintln!("error: {e}");

@@ -1,11 +1,12 @@
-//! The commands behind the `ipgsim` binary, callable from any program.
+//! The commands behind the `ipgsim` binary (feature `cli`), callable from any program.
+//! Each takes the [`Registry`] of planner types the command line built once.
 
 use std::path::{Path, PathBuf};
 
 use crate::builtin;
 use crate::output::{EpisodeReport, TrajectoryRecorder, render_svg, write_atomic};
-use crate::planner::registered_planner_types;
 use crate::plugin::PluginError;
+use crate::registry::Registry;
 use crate::scene::{Scene, SceneError};
 
 /// A command failed.
@@ -66,41 +67,34 @@ pub struct RunOptions {
 /// What `run` produced.
 #[derive(Debug, Clone)]
 pub struct RunResult {
+    /// What `episode.json` holds.
     pub report: EpisodeReport,
+    /// The folder the outputs went to.
     pub out_dir: PathBuf,
 }
 
-/// Loads a scene (file or built-in name) with optional seed and step overrides.
+/// Loads a scene (file or built-in name; `None`: the demo) with optional seed and step
+/// overrides.
 pub fn load_scene(
+    registry: &Registry,
     scene: Option<&str>,
     seed: Option<u64>,
     steps: Option<u64>,
 ) -> Result<Scene, SceneError> {
-    let mut s = Scene::load(scene.unwrap_or(builtin::DEFAULT_SCENARIO))?;
+    let mut s = Scene::load_with(scene.unwrap_or(builtin::DEFAULT_SCENARIO), registry)?;
     if let Some(seed) = seed {
-        s.seed = seed;
-        s.file.seed = seed;
+        s.set_seed(seed);
     }
     if let Some(n) = steps {
-        if n == 0 {
-            return Err(SceneError {
-                file: "--steps".into(),
-                line: None,
-                column: None,
-                path: String::new(),
-                message: "must be at least 1".into(),
-            });
-        }
-        s.settings.max_steps = n;
-        s.file.max_steps = n;
+        s.set_max_steps(n)?;
     }
     Ok(s)
 }
 
 /// `ipgsim run`: simulates one episode and writes trajectory.csv, episode.json and
 /// trajectory.svg to the output folder.
-pub fn run(opts: &RunOptions) -> Result<RunResult, AppError> {
-    let scene = load_scene(opts.scene.as_deref(), opts.seed, opts.steps)?;
+pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError> {
+    let scene = load_scene(registry, opts.scene.as_deref(), opts.seed, opts.steps)?;
     let out_dir = opts
         .out
         .clone()
@@ -139,8 +133,8 @@ pub fn run(opts: &RunOptions) -> Result<RunResult, AppError> {
 }
 
 /// `ipgsim validate`: loads and checks a scene; returns a one-line description.
-pub fn validate(scene: &str) -> Result<String, AppError> {
-    let s = Scene::load(scene)?;
+pub fn validate(registry: &Registry, scene: &str) -> Result<String, AppError> {
+    let s = Scene::load_with(scene, registry)?;
     Ok(format!(
         "{}: ok ({} agents, {} obstacles, {} zones, dt {} s, max {} steps)",
         s.source,
@@ -152,23 +146,115 @@ pub fn validate(scene: &str) -> Result<String, AppError> {
     ))
 }
 
-/// `ipgsim planners`: the registered planner types.
-pub fn planners() -> Vec<String> {
-    registered_planner_types()
+/// `ipgsim planners`: every planner type with its parameters and their defaults (for a
+/// plugin type, its config schema).
+pub fn planners(registry: &Registry) -> String {
+    let mut out = String::new();
+    for name in registry.names() {
+        if let Some(t) = registry.plugin_type(&name) {
+            out += &format!(
+                "{name} (plugin {}): {}\n  config schema: {}\n",
+                t.library.path.display(),
+                t.description,
+                serde_json::to_string(&t.config_schema).unwrap_or_default()
+            );
+            continue;
+        }
+        out += &format!("{name}\n");
+        // A linked type's defaults: its config read from `{type: NAME}` alone.
+        let defaults = registry.scope(|| {
+            serde_json::from_value::<Box<dyn crate::planner::PlannerConfig>>(
+                serde_json::json!({ "type": name }),
+            )
+        });
+        match defaults.ok().and_then(|c| serde_json::to_value(&c).ok()) {
+            Some(serde_json::Value::Object(fields)) => {
+                let params: Vec<_> = fields.iter().filter(|(k, _)| *k != "type").collect();
+                if params.is_empty() {
+                    out += "  (no parameters)\n";
+                }
+                for (k, v) in params {
+                    out += &format!("  {k}: {v}\n");
+                }
+            }
+            _ => out += "  (has required parameters; see its documentation)\n",
+        }
+    }
+    out
 }
 
-/// Loads the plugins of `IPGSIM_PLUGIN_PATH`, then `paths` (`--plugin`).
-pub fn load_plugins(paths: &[PathBuf]) -> Result<(), AppError> {
-    crate::plugin::load_env()?;
-    for p in paths {
-        crate::plugin::load(p)?;
+/// `ipgsim builtins`: the built-in scenes and agent profiles, each with its description.
+pub fn builtins(registry: &Registry) -> String {
+    let mut out = String::from("scenes (ipgsim run NAME; ipgsim show NAME prints the YAML):\n");
+    let width = builtin::SCENARIOS
+        .iter()
+        .chain(builtin::PROFILES)
+        .map(|(n, _)| n.len())
+        .max()
+        .unwrap_or(0);
+    for (name, _) in builtin::SCENARIOS {
+        let description = Scene::load_with(name, registry)
+            .ok()
+            .and_then(|s| s.description)
+            .unwrap_or_default();
+        out += &format!("  {name:<width$}  {}\n", one_line(&description));
     }
-    Ok(())
+    out += "profiles (profile: NAME in a scene, --mix NAME):\n";
+    let demo = Scene::load_with(builtin::DEFAULT_SCENARIO, registry).ok();
+    for (name, _) in builtin::PROFILES {
+        let description = demo
+            .as_ref()
+            .and_then(|s| s.profile(name).ok())
+            .and_then(|(p, _, _)| p.description)
+            .unwrap_or_default();
+        out += &format!("  {name:<width$}  {}\n", one_line(&description));
+    }
+    out
+}
+
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// `ipgsim show NAME`: the YAML of a built-in scene or profile, to start a new one from.
+pub fn show(name: &str) -> Result<String, AppError> {
+    let stem = name.strip_suffix(".yaml").unwrap_or(name);
+    match (builtin::scenario(stem), builtin::profile(stem)) {
+        (Some(scene), Some(_)) => Ok(format!(
+            "# built-in scene `{stem}` (a profile has the same name: `ipgsim show profile:{stem}`)\n{scene}"
+        )),
+        (Some(scene), None) => Ok(scene.to_string()),
+        (None, Some(profile)) => Ok(profile.to_string()),
+        (None, None) => match stem.strip_prefix("profile:").and_then(builtin::profile) {
+            Some(profile) => Ok(profile.to_string()),
+            None => Err(AppError::BadInput(SceneError {
+                file: name.to_string(),
+                line: None,
+                column: None,
+                path: String::new(),
+                message: format!(
+                    "no built-in scene or profile of that name; scenes: {}; profiles: {}",
+                    builtin::scenario_names().join(", "),
+                    builtin::profile_names().join(", ")
+                ),
+            })),
+        },
+    }
+}
+
+/// The command line's registry: the linked planner types, the plugins of
+/// `IPGSIM_PLUGIN_PATH`, then `paths` (`--plugin`).
+pub fn registry(paths: &[PathBuf]) -> Result<Registry, AppError> {
+    let mut r = Registry::from_env()?;
+    for p in paths {
+        r.load_plugin(p)?;
+    }
+    Ok(r)
 }
 
 /// `ipgsim plugins`: each loaded plugin planner type, its source and config schema.
-pub fn plugins() -> String {
-    let types = crate::plugin::plugin_types();
+pub fn plugins(registry: &Registry) -> String {
+    let types: Vec<_> = registry.plugin_types().collect();
     if types.is_empty() {
         return "no plugins loaded (use --plugin PATH or IPGSIM_PLUGIN_PATH)\n".into();
     }
@@ -203,16 +289,17 @@ impl From<crate::eval::EvalError> for AppError {
 /// `ipgsim sample`: a concrete scene sampled from `scene`'s zones, as YAML (written
 /// atomically to `out` when given).
 pub fn sample(
+    registry: &Registry,
     scene: &str,
     spec: &crate::eval::SampleSpec,
     seed: u64,
     steps: Option<u64>,
     out: Option<&Path>,
 ) -> Result<String, AppError> {
-    let s = load_scene(Some(scene), None, steps)?;
+    let s = load_scene(registry, Some(scene), None, steps)?;
     let file = crate::eval::sample(&s, spec, seed)?;
     // Checked like any scene file before it is handed out.
-    Scene::from_file(&file, &format!("{}#seed{seed}", s.source), s.dir.as_deref())?;
+    s.variant(&file, &format!("{}#seed{seed}", s.source))?;
     let yaml = format!(
         "# Sampled by ipgsim {}: ipgsim sample {scene} --seed {seed}{}{}{}\n{}",
         env!("CARGO_PKG_VERSION"),
@@ -236,7 +323,30 @@ pub fn sample(
     Ok(yaml)
 }
 
-/// `ipgsim eval`: see [`crate::eval::evaluate`].
-pub fn eval(opts: &crate::eval::EvalOptions) -> Result<crate::eval::EvalReport, AppError> {
-    Ok(crate::eval::evaluate(opts)?)
+/// `ipgsim eval`: see [`crate::eval::evaluate`]; with `progress`, a progress bar is
+/// drawn (on a terminal only).
+pub fn eval(
+    opts: &crate::eval::EvalOptions,
+    progress: bool,
+) -> Result<crate::eval::EvalReport, AppError> {
+    let bar = if progress {
+        indicatif::ProgressBar::new(0)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} episodes, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut opts = opts.clone();
+    let b = bar.clone();
+    opts.progress = Some(crate::eval::ProgressObserver::new(move |p| {
+        b.set_length(p.total as u64);
+        b.set_position(p.done as u64);
+    }));
+    let r = crate::eval::evaluate(&opts);
+    bar.finish_and_clear();
+    Ok(r?)
 }

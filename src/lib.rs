@@ -22,10 +22,12 @@
 #![deny(unsafe_code)]
 
 pub mod agent;
+#[cfg(feature = "cli")]
 pub mod app;
 pub mod builtin;
 pub mod dynamics;
 pub mod eval;
+pub mod fsio;
 pub mod geometry;
 pub mod ilqr;
 pub mod ipg;
@@ -34,6 +36,7 @@ pub mod orca;
 pub mod output;
 pub mod planner;
 pub mod plugin;
+pub mod registry;
 pub mod route;
 pub mod scene;
 pub mod sim;
@@ -42,6 +45,17 @@ pub mod spatial;
 pub use agent::{AgentId, AgentSpec, Goal, Perception};
 pub use dynamics::{Control, Dynamics, Limits, State};
 pub use map::Map;
-pub use planner::{Observation, Plan, Planner, PlannerConfig};
+pub use planner::{
+    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError,
+};
+pub use registry::Registry;
 pub use scene::{Scene, SceneError};
+
+/// Re-exported so that a crate defining planner types needs only `ipgsim`: derive with
+/// `#[derive(ipgsim::serde::Serialize, ipgsim::serde::Deserialize)]` and
+/// `#[serde(crate = "ipgsim::serde")]`.
+pub use serde;
 pub use sim::{SimSettings, Simulation};
+/// Re-exported so that a crate defining planner types needs only `ipgsim`: with
+/// `use ipgsim::typetag;` in scope, `#[typetag::serde(name = "my_type")]` registers one.
+pub use typetag;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use ipgsim::app;
+use ipgsim::registry::Registry;
 
 #[derive(Parser)]
 #[command(
@@ -96,12 +97,17 @@ enum Command {
     },
     /// Check a scene file; exit 0 when usable, 2 with the error otherwise.
     Validate { scene: String },
-    /// List the registered planner types.
+    /// List the planner types with their parameters and defaults.
     Planners,
     /// List the plugin planner types with their config schemas.
     Plugins,
-    /// List the built-in scenes and agent profiles.
+    /// List the built-in scenes and agent profiles with their descriptions.
     Builtins,
+    /// Print the YAML of a built-in scene or profile, to start a new one from.
+    Show {
+        /// A built-in scene or profile name (`profile:NAME` when both exist).
+        name: String,
+    },
 }
 
 fn main() -> ExitCode {
@@ -113,8 +119,8 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    let loaded = app::load_plugins(&cli.plugins).map_err(anyhow::Error::from);
-    match loaded.and_then(|()| dispatch(cli.command)) {
+    let registry = app::registry(&cli.plugins).map_err(anyhow::Error::from);
+    match registry.and_then(|r| dispatch(&r, cli.command)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
@@ -127,7 +133,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn dispatch(command: Command) -> anyhow::Result<()> {
+fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
     match command {
         Command::Run {
             scene,
@@ -137,13 +143,16 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
             threads,
         } => {
             use_threads(threads)?;
-            let r = app::run(&app::RunOptions {
-                scene,
-                out,
-                seed,
-                steps,
-                progress: true,
-            })?;
+            let r = app::run(
+                registry,
+                &app::RunOptions {
+                    scene,
+                    out,
+                    seed,
+                    steps,
+                    progress: true,
+                },
+            )?;
             print!("{}", r.report.summary_table());
             println!(
                 "wrote {}/{{trajectory.csv,episode.json,trajectory.svg}}",
@@ -164,7 +173,7 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 agents,
                 ablate,
             };
-            let yaml = app::sample(&scene, &spec, seed, steps, out.as_deref())?;
+            let yaml = app::sample(registry, &scene, &spec, seed, steps, out.as_deref())?;
             match out {
                 Some(p) => println!("wrote {}", p.display()),
                 None => print!("{yaml}"),
@@ -194,11 +203,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 ablate,
                 steps,
                 solo: !no_solo,
-                metrics: Default::default(),
-                progress: true,
+                registry: Some(registry.clone()),
+                ..Default::default()
             };
             let t0 = std::time::Instant::now();
-            let r = app::eval(&opts)?;
+            let r = app::eval(&opts, true)?;
             print!("{}", r.markdown);
             println!(
                 "\n{} episodes run, {} resumed, in {:.1} s; wrote {}/{{episodes.jsonl,summary.md,summary.csv,summary.svg}}",
@@ -208,17 +217,11 @@ fn dispatch(command: Command) -> anyhow::Result<()> {
                 opts.out.display()
             );
         }
-        Command::Validate { scene } => println!("{}", app::validate(&scene)?),
-        Command::Planners => {
-            for p in app::planners() {
-                println!("{p}");
-            }
-        }
-        Command::Plugins => print!("{}", app::plugins()),
-        Command::Builtins => {
-            println!("scenes:   {}", ipgsim::builtin::scenario_names().join(", "));
-            println!("profiles: {}", ipgsim::builtin::profile_names().join(", "));
-        }
+        Command::Validate { scene } => println!("{}", app::validate(registry, &scene)?),
+        Command::Planners => print!("{}", app::planners(registry)),
+        Command::Plugins => print!("{}", app::plugins(registry)),
+        Command::Builtins => print!("{}", app::builtins(registry)),
+        Command::Show { name } => print!("{}", app::show(&name)?),
     }
     Ok(())
 }

@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 pub use metrics::{AgentResult, MetricSettings, Track};
 pub use sample::{SampleSpec, sample};
 
+use crate::registry::Registry;
 use crate::scene::{Scene, SceneError, SceneFile};
 use crate::sim::{EndReason, Outcome};
 
@@ -62,7 +63,8 @@ pub struct EpisodeRecord {
     pub agents: Vec<AgentResult>,
 }
 
-/// Options of [`evaluate`] (`ipgsim eval`).
+/// Options of [`evaluate`] (`ipgsim eval`). `Default` gives the built-in demo scene, no
+/// mix (the scene's own agents), seed 0 only, output `out/eval`, `solo` on, no progress.
 #[derive(Debug, Clone)]
 pub struct EvalOptions {
     /// A scene file or built-in scene name; it must have at least two zones.
@@ -81,9 +83,59 @@ pub struct EvalOptions {
     pub steps: Option<u64>,
     /// Also run each agent alone for the `extra_time` metric. Default true.
     pub solo: bool,
+    /// How the metrics are computed (thresholds).
     pub metrics: MetricSettings,
-    /// Show a progress bar.
-    pub progress: bool,
+    /// The planner types the scene is read with; `None`: the linked types and the plugins
+    /// of `IPGSIM_PLUGIN_PATH`.
+    pub registry: Option<Registry>,
+    /// Told after every finished episode (e.g. to draw a progress bar).
+    pub progress: Option<ProgressObserver>,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            scene: crate::builtin::DEFAULT_SCENARIO.to_string(),
+            mixes: Vec::new(),
+            agents: None,
+            seeds: 0..1,
+            out: PathBuf::from("out/eval"),
+            ablate: Vec::new(),
+            steps: None,
+            solo: true,
+            metrics: MetricSettings::default(),
+            registry: None,
+            progress: None,
+        }
+    }
+}
+
+/// How far an evaluation has come: episodes finished now and to run in all (those
+/// resumed from `episodes.jsonl` are in neither).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Episodes finished so far in this call.
+    pub done: usize,
+    /// Episodes this call runs.
+    pub total: usize,
+}
+
+/// A callback told of an evaluation's [`Progress`] (called from worker threads, once per
+/// finished episode and once before the first).
+#[derive(Clone)]
+pub struct ProgressObserver(pub std::sync::Arc<dyn Fn(Progress) + Send + Sync>);
+
+impl std::fmt::Debug for ProgressObserver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ProgressObserver")
+    }
+}
+
+impl ProgressObserver {
+    /// Wraps a callback.
+    pub fn new(f: impl Fn(Progress) + Send + Sync + 'static) -> Self {
+        Self(std::sync::Arc::new(f))
+    }
 }
 
 /// A failed evaluation.
@@ -153,7 +205,14 @@ pub fn variants(opts: &EvalOptions) -> Vec<SampleSpec> {
 
 /// Loads the scene with `--steps` applied.
 fn load(opts: &EvalOptions) -> Result<Scene, SceneError> {
-    crate::app::load_scene(Some(&opts.scene), None, opts.steps)
+    let mut scene = match &opts.registry {
+        Some(r) => Scene::load_with(&opts.scene, r)?,
+        None => Scene::load(&opts.scene)?,
+    };
+    if let Some(n) = opts.steps {
+        scene.set_max_steps(n)?;
+    }
+    Ok(scene)
 }
 
 /// FNV-1a, 64 bit: a stable fingerprint of the inputs (not for security).
@@ -207,11 +266,7 @@ pub fn run_episode(
     fingerprint: &str,
 ) -> Result<EpisodeRecord, SceneError> {
     let file = sample(scene, spec, seed)?;
-    let concrete = Scene::from_file(
-        &file,
-        &format!("{}#seed{seed}", scene.source),
-        scene.dir.as_deref(),
-    )?;
+    let concrete = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
     let mut sim = concrete.simulation()?;
     let mut track = Track::default();
     track.record(&sim);
@@ -240,11 +295,7 @@ pub fn run_episode(
 fn time_alone(scene: &Scene, file: &SceneFile, i: usize) -> Result<Option<f64>, SceneError> {
     let mut alone = file.clone();
     alone.agents = vec![file.agents[i].clone()];
-    let s = Scene::from_file(
-        &alone,
-        &format!("{}#alone{i}", scene.source),
-        scene.dir.as_deref(),
-    )?;
+    let s = scene.variant(&alone, &format!("{}#alone{i}", scene.source))?;
     let mut sim = s.simulation()?;
     sim.run(|_| {});
     Ok(sim.metrics()[0]
@@ -334,17 +385,13 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
         .append(true)
         .open(&path)
         .map_err(io(&path))?;
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(jobs.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
+    let total = jobs.len();
+    let tell = |done: usize| {
+        if let Some(p) = &opts.progress {
+            (p.0)(Progress { done, total });
+        }
     };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} episodes, {elapsed} (eta {eta})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    tell(0);
     let sink = Mutex::new((file, Vec::<EpisodeRecord>::new()));
     let results: Vec<Result<(), EvalError>> = jobs
         .par_iter()
@@ -357,11 +404,12 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
             guard.0.write_all(line.as_bytes()).map_err(io(&path))?;
             guard.0.flush().map_err(io(&path))?;
             guard.1.push(r);
-            bar.inc(1);
+            let done = guard.1.len();
+            drop(guard);
+            tell(done);
             Ok(())
         })
         .collect();
-    bar.finish_and_clear();
     let (file, new) = sink.into_inner().unwrap_or_else(|p| p.into_inner());
     file.sync_all().map_err(io(&path))?;
     let ran = new.len();
@@ -387,7 +435,7 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
     ];
     for (name, text) in files {
         let p = opts.out.join(name);
-        crate::output::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+        crate::fsio::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
     }
     Ok(EvalReport {
         ran,

@@ -189,39 +189,35 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
     }
 }
 
-/// The planner type names scenes may use: those linked into this binary (built-ins and
-/// user types, via typetag), then those of loaded plugins ([`crate::plugin`]).
-pub fn registered_planner_types() -> Vec<String> {
-    let mut names = typetag_planner_types().clone();
-    names.extend(crate::plugin::plugin_types().iter().map(|t| t.name.clone()));
-    names
-}
-
-/// The planner type names registered with typetag in this binary (fixed at link time).
-pub fn typetag_planner_types() -> &'static Vec<String> {
-    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+/// The planner type names linked into this program (built-ins and types an embedding crate
+/// registers with `#[typetag::serde(name = "...")]`), sorted. Fixed at link time; scenes
+/// use them through a [`crate::registry::Registry`], which adds plugin types.
+pub fn linked_planner_types() -> &'static [&'static str] {
+    static NAMES: std::sync::OnceLock<Vec<&'static str>> = std::sync::OnceLock::new();
     NAMES.get_or_init(|| {
-        // typetag keeps its registry private; its "unknown variant" error lists every
-        // registered name in serde's fixed wording, so ask it with an impossible tag.
-        let probe = serde_json::json!({ "type": "\u{0}" });
-        let err = match serde_json::from_value::<Box<dyn PlannerConfig>>(probe) {
-            Ok(_) => return Vec::new(),
-            Err(e) => e.to_string(),
-        };
-        parse_expected_variants(&err)
+        // typetag has no public listing of the names it registered. `#[typetag::serde]` on
+        // the trait above collects one registration per `impl` with `inventory` (the list
+        // typetag builds its own registry from) and gives `typetag_register`, whose return
+        // type names that collection's item: read the names from there. Tied to typetag
+        // 0.2's generated items; a change there fails to compile here, not at run time.
+        type Deserialize = fn(
+            &mut dyn erased_serde::Deserializer,
+        )
+            -> erased_serde::Result<Box<dyn PlannerConfig + Send + Sync>>;
+        fn collected<R: inventory::Collect>(
+            _: fn(&'static str, Deserialize) -> R,
+        ) -> inventory::iter<R> {
+            inventory::iter::<R>
+        }
+        let mut names: Vec<&'static str> =
+            collected(<dyn PlannerConfig>::typetag_register::<Deserialize>)
+                .into_iter()
+                .map(|r| r.name)
+                .collect();
+        names.sort_unstable();
+        names.dedup();
+        names
     })
-}
-
-pub(crate) fn parse_expected_variants(msg: &str) -> Vec<String> {
-    // serde writes "expected `a`", "expected `a` or `b`", "expected one of `a`, `b`, `c`".
-    let Some((_, rest)) = msg.split_once("expected ") else {
-        return Vec::new();
-    };
-    rest.split('`')
-        .skip(1)
-        .step_by(2)
-        .map(str::to_string)
-        .collect()
 }
 
 #[cfg(test)]
@@ -229,25 +225,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn builtin_types_are_listed() {
-        let names = registered_planner_types();
-        assert!(names.contains(&"blind".to_string()), "{names:?}");
-        assert!(names.contains(&"external".to_string()), "{names:?}");
-    }
-
-    #[test]
-    fn parses_serde_variant_lists() {
-        assert_eq!(
-            parse_expected_variants("unknown variant `x`, expected one of `a`, `b`"),
-            vec!["a", "b"]
-        );
-        assert_eq!(
-            parse_expected_variants("unknown variant `x`, expected `a`"),
-            vec!["a"]
-        );
-        assert_eq!(
-            parse_expected_variants("unknown variant `x`, expected `a` or `b`"),
-            vec!["a", "b"]
-        );
+    fn builtin_types_are_listed_sorted() {
+        let names = linked_planner_types();
+        for t in ["blind", "external", "ipg", "orca"] {
+            assert!(names.contains(&t), "{names:?}");
+        }
+        assert!(names.windows(2).all(|w| w[0] < w[1]), "{names:?}");
     }
 }

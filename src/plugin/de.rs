@@ -7,8 +7,9 @@ use std::sync::Arc;
 use serde::de::value::{MapAccessDeserializer, StrDeserializer, StringDeserializer};
 use serde::de::{self, DeserializeSeed, Deserializer, IntoDeserializer, MapAccess, Visitor};
 
-use super::{PluginConfig, PluginType, find_type};
+use super::{PluginConfig, PluginType};
 use crate::planner::PlannerConfig;
+use crate::registry::Registry;
 
 /// `deserialize_with` for a planner field.
 pub fn planner<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<dyn PlannerConfig>, D::Error> {
@@ -36,17 +37,23 @@ impl<'de> DeserializeSeed<'de> for TagSeed {
     type Value = Tag;
     fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Tag, D::Error> {
         let name = String::deserialize(d)?;
-        if let Some(t) = find_type(&name) {
-            return Ok(Tag::Plugin(t));
-        }
-        if crate::planner::typetag_planner_types().contains(&name) {
-            return Ok(Tag::Linked(name));
-        }
-        let known = crate::planner::registered_planner_types()
-            .iter()
-            .map(|n| format!("`{n}`"))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let found = Registry::with_current(|r| {
+            if let Some(t) = r.plugin_type(&name) {
+                Ok(Tag::Plugin(t.clone()))
+            } else if r.is_linked(&name) {
+                Ok(Tag::Linked(name.clone()))
+            } else {
+                Err(r.names())
+            }
+        });
+        let known = match found {
+            Ok(tag) => return Ok(tag),
+            Err(names) => names
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        };
         Err(de::Error::custom(format!(
             "unknown variant `{name}`, expected one of {known}"
         )))

@@ -6,11 +6,11 @@
 //! a plugin planner by `type:` exactly like a built-in one; its other fields cross to the
 //! plugin as JSON.
 //!
-//! Plugins come from `--plugin PATH` ([`load`]), the `IPGSIM_PLUGIN_PATH` variable
-//! ([`load_env`]) and a scene's `plugins:` list. Loading checks the ABI version and the
-//! struct sizes before anything else is used; a planner type defined twice is an error
-//! naming both sources; libraries are never unloaded; loading the same file again is a
-//! no-op. All `unsafe` code is in `native.rs`.
+//! Plugins come from `--plugin PATH`, the `IPGSIM_PLUGIN_PATH` variable and a scene's
+//! `plugins:` list, loaded into a [`crate::registry::Registry`]. Opening ([`open`]) checks
+//! the ABI version and the struct sizes before anything else is used; the registry refuses
+//! a planner type defined twice, naming both sources; libraries are never unloaded. All
+//! `unsafe` code is in `native.rs`.
 //!
 //! Thread safety: one plugin handle belongs to one agent; the simulation may call it from
 //! any worker thread, never from two at once.
@@ -18,9 +18,8 @@
 pub(crate) mod de;
 mod native;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use ipgsim_plugin_sdk as sdk;
 use serde::Deserialize;
@@ -97,21 +96,6 @@ pub struct PluginType {
     static_name: &'static str,
 }
 
-#[derive(Default)]
-struct Registry {
-    libraries: BTreeMap<PathBuf, Arc<PluginLibrary>>,
-    types: BTreeMap<String, Arc<PluginType>>,
-}
-
-static REGISTRY: Mutex<Registry> = Mutex::new(Registry {
-    libraries: BTreeMap::new(),
-    types: BTreeMap::new(),
-});
-
-fn registry() -> std::sync::MutexGuard<'static, Registry> {
-    REGISTRY.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 #[derive(Deserialize)]
 struct Manifest {
     planners: Vec<ManifestPlanner>,
@@ -127,9 +111,10 @@ struct ManifestPlanner {
     config_schema: serde_json::Value,
 }
 
-/// Loads a plugin library and registers its planner types. Loading a file that is
-/// already loaded returns it again.
-pub fn load(path: impl AsRef<Path>) -> Result<Arc<PluginLibrary>, PluginError> {
+/// Opens a plugin library and reads its planner types, registering nothing (a
+/// [`crate::registry::Registry`] does that). Checks the ABI version and struct sizes
+/// first, then the manifest: every type name non-empty, without spaces.
+pub fn open(path: impl AsRef<Path>) -> Result<(Arc<PluginLibrary>, Vec<PluginType>), PluginError> {
     let path = path.as_ref();
     let shown = path.display().to_string();
     if !path.is_file() {
@@ -139,11 +124,6 @@ pub fn load(path: impl AsRef<Path>) -> Result<Arc<PluginLibrary>, PluginError> {
         path: shown.clone(),
         message: e.to_string(),
     })?;
-    // One load at a time: the checks and the registration are one step.
-    let mut reg = registry();
-    if let Some(lib) = reg.libraries.get(&canonical) {
-        return Ok(lib.clone());
-    }
     let opened = native::open(&canonical)?;
     let shown = canonical.display().to_string();
     let manifest: Manifest =
@@ -151,8 +131,6 @@ pub fn load(path: impl AsRef<Path>) -> Result<Arc<PluginLibrary>, PluginError> {
             path: shown.clone(),
             message: e.to_string(),
         })?;
-    let builtin = crate::planner::typetag_planner_types();
-    let mut seen: Vec<&str> = Vec::new();
     for p in &manifest.planners {
         let n = p.name.as_str();
         if n.is_empty() || n.chars().any(|c| c.is_whitespace() || c.is_control()) {
@@ -161,95 +139,28 @@ pub fn load(path: impl AsRef<Path>) -> Result<Arc<PluginLibrary>, PluginError> {
                 message: format!("planner type name `{n}` must be non-empty, without spaces"),
             });
         }
-        let first = if builtin.iter().any(|b| b == n) {
-            Some("ipgsim itself (a built-in or linked planner type)".to_string())
-        } else if let Some(t) = reg.types.get(n) {
-            Some(format!("plugin {}", t.library.path.display()))
-        } else if seen.contains(&n) {
-            Some(format!("plugin {shown}"))
-        } else {
-            None
-        };
-        if let Some(first) = first {
-            return Err(PluginError::Duplicate {
-                name: n.to_string(),
-                first,
-                second: format!("plugin {shown}"),
-            });
-        }
-        seen.push(n);
     }
     let lib = Arc::new(PluginLibrary {
-        path: canonical.clone(),
+        path: canonical,
         name: opened.name,
         version: opened.version,
         types: manifest.planners.iter().map(|p| p.name.clone()).collect(),
         fns: opened.fns,
     });
-    for p in manifest.planners {
-        let static_name: &'static str = Box::leak(p.name.clone().into_boxed_str());
-        reg.types.insert(
-            p.name.clone(),
-            Arc::new(PluginType {
-                name: p.name,
-                description: p.description,
-                config_schema: p.config_schema,
-                library: lib.clone(),
-                static_name,
-            }),
-        );
-    }
-    reg.libraries.insert(canonical, lib.clone());
-    Ok(lib)
-}
-
-/// Loads the plugins named by `IPGSIM_PLUGIN_PATH`: a list of library files and folders
-/// (every `.so`/`.dylib`/`.dll` in a folder, in name order), separated like `PATH`.
-pub fn load_env() -> Result<Vec<Arc<PluginLibrary>>, PluginError> {
-    let Some(var) = std::env::var_os("IPGSIM_PLUGIN_PATH") else {
-        return Ok(Vec::new());
-    };
-    let mut out = Vec::new();
-    for entry in std::env::split_paths(&var) {
-        if entry.as_os_str().is_empty() {
-            continue;
-        }
-        if entry.is_dir() {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(&entry)
-                .map_err(|e| PluginError::Open {
-                    path: entry.display().to_string(),
-                    message: e.to_string(),
-                })?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| {
-                    p.extension()
-                        .is_some_and(|x| x == std::env::consts::DLL_EXTENSION)
-                })
-                .collect();
-            files.sort();
-            for f in files {
-                out.push(load(&f)?);
-            }
-        } else {
-            out.push(load(&entry)?);
-        }
-    }
-    Ok(out)
-}
-
-/// The loaded plugin libraries, by path.
-pub fn libraries() -> Vec<Arc<PluginLibrary>> {
-    registry().libraries.values().cloned().collect()
-}
-
-/// The registered plugin planner types, by name.
-pub fn plugin_types() -> Vec<Arc<PluginType>> {
-    registry().types.values().cloned().collect()
-}
-
-/// The plugin planner type called `name`, if one is registered.
-pub fn find_type(name: &str) -> Option<Arc<PluginType>> {
-    registry().types.get(name).cloned()
+    let types = manifest
+        .planners
+        .into_iter()
+        .map(|p| PluginType {
+            // Leaked once per opened type: a type's name must be `&'static` for
+            // `typetag_name`, and libraries are never unloaded anyway.
+            static_name: Box::leak(p.name.clone().into_boxed_str()),
+            name: p.name,
+            description: p.description,
+            config_schema: p.config_schema,
+            library: lib.clone(),
+        })
+        .collect();
+    Ok((lib, types))
 }
 
 /// The config of a plugin planner, as a scene gives it: the type and its other fields.

@@ -21,6 +21,7 @@ use crate::dynamics::{Dynamics, Limits, State};
 use crate::geometry::{Aabb, Shape, Vec2};
 use crate::map::{Map, Obstacle};
 use crate::planner::{BuildContext, Planner, PlannerConfig};
+use crate::registry::Registry;
 use crate::sim::{OnCollision, OnGoal, OnPlannerError, SimSettings, Simulation};
 
 pub use locate::SpanTree;
@@ -391,17 +392,27 @@ pub struct Scene {
     pub file: SceneFile,
     /// The folder of the scene file (profiles are looked up relative to it).
     pub dir: Option<PathBuf>,
+    /// The planner types it was read with (its own `plugins:` included); variants of it
+    /// ([`Scene::variant`]) are read with the same.
+    pub registry: Registry,
 }
 
 impl Scene {
-    /// Reads a scene file; a name of a built-in scene (see [`builtin::SCENARIOS`]) works
-    /// too when no such file exists.
+    /// Reads a scene file, or a built-in scene by name (see [`builtin::SCENARIOS`]) when
+    /// no such file exists, with the linked planner types and the plugins of
+    /// `IPGSIM_PLUGIN_PATH`. A program that reads many scenes builds one [`Registry`] and
+    /// calls [`Scene::load_with`].
     pub fn load(path_or_name: &str) -> Result<Scene, SceneError> {
+        Self::load_with(path_or_name, &env_registry()?)
+    }
+
+    /// [`Scene::load`] with the planner types of `registry`.
+    pub fn load_with(path_or_name: &str, registry: &Registry) -> Result<Scene, SceneError> {
         let path = Path::new(path_or_name);
         if !path.is_file() {
             let stem = path_or_name.strip_suffix(".yaml").unwrap_or(path_or_name);
             if let Some(text) = builtin::scenario(stem) {
-                return Self::from_yaml(text, &format!("builtin:{stem}"), None);
+                return Self::from_yaml_with(text, &format!("builtin:{stem}"), None, registry);
             }
         }
         let text = std::fs::read_to_string(path).map_err(|e| SceneError {
@@ -421,7 +432,7 @@ impl Scene {
                 }
             ),
         })?;
-        Self::from_yaml(&text, path_or_name, path.parent())
+        Self::from_yaml_with(&text, path_or_name, path.parent(), registry)
     }
 
     /// Checks and resolves a scene built in memory (e.g. sampled), as if read from a file
@@ -434,19 +445,57 @@ impl Scene {
         Self::from_yaml(&file.to_yaml()?, origin, dir)
     }
 
-    /// Parses scene YAML. `origin` names it in errors; profiles are looked up
-    /// relative to `dir` (the scene file's folder), then `IPGSIM_AGENTS_PATH`, then
-    /// the built-in profiles.
-    pub fn from_yaml(text: &str, origin: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
-        load_plugins(text, origin, dir)?;
-        let parsed = yaml::parse::<SceneFile>(origin, text)?;
-        Resolver {
+    /// A concrete variant of this scene (e.g. sampled from its zones), checked like a file
+    /// of the same origin and folder, with the planner types this scene was read with
+    /// (its plugins are not loaded again).
+    pub fn variant(&self, file: &SceneFile, origin: &str) -> Result<Scene, SceneError> {
+        parse_and_resolve(
+            &file.to_yaml()?,
             origin,
-            spans: &parsed.spans,
-            dir,
-            profiles: BTreeMap::new(),
+            self.dir.as_deref(),
+            &self.registry,
+        )
+    }
+
+    /// Parses scene YAML. `origin` names it in errors; profiles are looked up relative to
+    /// `dir` (the scene file's folder), then `IPGSIM_AGENTS_PATH`, then the built-in
+    /// profiles. Planner types: the linked ones and those of `IPGSIM_PLUGIN_PATH`.
+    pub fn from_yaml(text: &str, origin: &str, dir: Option<&Path>) -> Result<Scene, SceneError> {
+        Self::from_yaml_with(text, origin, dir, &env_registry()?)
+    }
+
+    /// [`Scene::from_yaml`] with the planner types of `registry`, to which the scene's
+    /// own `plugins:` are added (in the returned scene's registry, not in `registry`).
+    pub fn from_yaml_with(
+        text: &str,
+        origin: &str,
+        dir: Option<&Path>,
+        registry: &Registry,
+    ) -> Result<Scene, SceneError> {
+        let registry = with_scene_plugins(text, origin, dir, registry)?;
+        parse_and_resolve(text, origin, dir, &registry)
+    }
+
+    /// Replaces the seed (of the scene and of its file).
+    pub fn set_seed(&mut self, seed: u64) {
+        self.seed = seed;
+        self.file.seed = seed;
+    }
+
+    /// Replaces `max_steps` (of the scene and of its file); `steps` must be at least 1.
+    pub fn set_max_steps(&mut self, steps: u64) -> Result<(), SceneError> {
+        if steps == 0 {
+            return Err(SceneError {
+                file: "--steps".into(),
+                line: None,
+                column: None,
+                path: String::new(),
+                message: "must be at least 1".into(),
+            });
         }
-        .resolve(parsed.value)
+        self.settings.max_steps = steps;
+        self.file.max_steps = steps;
+        Ok(())
     }
 
     /// Finds and checks the agent profile `name` as this scene's agents would (beside the
@@ -460,7 +509,7 @@ impl Scene {
             dir: self.dir.as_deref(),
             profiles: BTreeMap::new(),
         };
-        let p = r.profile("profile", name)?;
+        let p = self.registry.scope(|| r.profile("profile", name))?;
         let (text, src) = r.find_profile(name).unwrap_or_default();
         let file = (!src.starts_with("builtin:")).then(|| PathBuf::from(src));
         Ok((p, text, file))
@@ -515,24 +564,33 @@ impl Scene {
     }
 }
 
-/// Loads the plugins of `IPGSIM_PLUGIN_PATH` and the scene's `plugins:` list (relative
-/// to `dir`), so that its planner types are known before the agents are read.
-fn load_plugins(text: &str, origin: &str, dir: Option<&Path>) -> Result<(), SceneError> {
+/// The linked planner types and the plugins of `IPGSIM_PLUGIN_PATH`.
+fn env_registry() -> Result<Registry, SceneError> {
+    Registry::from_env().map_err(|e| SceneError {
+        file: "IPGSIM_PLUGIN_PATH".to_string(),
+        line: None,
+        column: None,
+        path: String::new(),
+        message: e.to_string(),
+    })
+}
+
+/// `registry` with the scene's `plugins:` (relative to `dir`) loaded, so that their
+/// planner types are known before the agents are read.
+fn with_scene_plugins(
+    text: &str,
+    origin: &str,
+    dir: Option<&Path>,
+    registry: &Registry,
+) -> Result<Registry, SceneError> {
     #[derive(Deserialize)]
     struct PluginList {
         #[serde(default)]
         plugins: Vec<String>,
     }
-    let whole = |file: &str, e: crate::plugin::PluginError| SceneError {
-        file: file.to_string(),
-        line: None,
-        column: None,
-        path: String::new(),
-        message: e.to_string(),
-    };
-    crate::plugin::load_env().map_err(|e| whole("IPGSIM_PLUGIN_PATH", e))?;
+    let mut registry = registry.clone();
     if !text.contains("plugins") {
-        return Ok(());
+        return Ok(registry);
     }
     let list = yaml::parse::<PluginList>(origin, text)?;
     for (k, name) in list.value.plugins.iter().enumerate() {
@@ -540,7 +598,7 @@ fn load_plugins(text: &str, origin: &str, dir: Option<&Path>) -> Result<(), Scen
             Some(d) if Path::new(name).is_relative() => d.join(name),
             _ => PathBuf::from(name),
         };
-        crate::plugin::load(&p).map_err(|e| {
+        registry.load_plugin(&p).map_err(|e| {
             let path = format!("plugins[{k}]");
             let loc = list.spans.locate(&path);
             SceneError {
@@ -552,7 +610,26 @@ fn load_plugins(text: &str, origin: &str, dir: Option<&Path>) -> Result<(), Scen
             }
         })?;
     }
-    Ok(())
+    Ok(registry)
+}
+
+/// Parses and resolves scene YAML whose plugins are in `registry` already.
+fn parse_and_resolve(
+    text: &str,
+    origin: &str,
+    dir: Option<&Path>,
+    registry: &Registry,
+) -> Result<Scene, SceneError> {
+    registry.scope(|| {
+        let parsed = yaml::parse::<SceneFile>(origin, text)?;
+        Resolver {
+            origin,
+            spans: &parsed.spans,
+            dir,
+            profiles: BTreeMap::new(),
+        }
+        .resolve(parsed.value, registry)
+    })
 }
 
 /// The seed of agent `id`'s randomness: a SplitMix64 mix of the scene seed and the id.
@@ -599,7 +676,7 @@ impl Resolver<'_> {
         }
     }
 
-    fn resolve(mut self, file: SceneFile) -> Result<Scene, SceneError> {
+    fn resolve(mut self, file: SceneFile, registry: &Registry) -> Result<Scene, SceneError> {
         // The name becomes the default output folder: one plain path component.
         let n = &file.name;
         if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\', '\0']) {
@@ -699,6 +776,7 @@ impl Resolver<'_> {
             agents,
             file,
             dir: self.dir.map(Path::to_path_buf),
+            registry: registry.clone(),
         };
         // Building the planners checks their parameters.
         scene.build_planners().map_err(|e| {
@@ -770,7 +848,7 @@ impl Resolver<'_> {
                     format!("agents[{i}]"),
                     format!(
                         "needs a `profile` or a `planner`; known planner types: {}",
-                        crate::planner::registered_planner_types().join(", ")
+                        crate::registry::Registry::with_current(|r| r.names()).join(", ")
                     ),
                 ));
             }

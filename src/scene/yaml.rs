@@ -90,7 +90,7 @@ fn describe(path: &str, raw: &str) -> String {
         && msg.contains("unknown variant")
     {
         let given = msg.split('`').nth(1).unwrap_or("?");
-        let known = crate::planner::registered_planner_types();
+        let known = crate::registry::Registry::with_current(|r| r.names());
         return format!(
             "unknown planner type `{given}`; known types: {}",
             known.join(", ")
@@ -105,7 +105,7 @@ fn describe(path: &str, raw: &str) -> String {
         return format!("non-finite number `{spelled}` is not allowed; use a finite value");
     }
     if msg.contains("missing field `type`") {
-        let known = crate::planner::registered_planner_types();
+        let known = crate::registry::Registry::with_current(|r| r.names());
         return format!("planner needs a `type`; known types: {}", known.join(", "));
     }
     msg.to_string()

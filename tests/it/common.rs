@@ -1,4 +1,3 @@
-#![allow(dead_code)]
 use ipgsim::Scene;
 
 /// The repository root (where Cargo.toml is).
@@ -71,4 +70,25 @@ pub fn rvo2_example_velocity(
     let pref = ipgsim::orca::preferred_velocity(ego.position, goal, 1.0);
     let (v, how, _) = ipgsim::orca::select_velocity(solver, &out, n_obst, 2.0, pref, None);
     (pref, v, how)
+}
+
+/// Runs `f` in a fresh rayon pool of `threads` threads (results must not depend on it).
+pub fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a thread pool")
+        .install(f)
+}
+
+/// Every agent's state as bit patterns (x, y, theta, v), appended to `bits`.
+pub fn push_state_bits(sim: &ipgsim::Simulation, bits: &mut Vec<u64>) {
+    for s in &sim.world().states {
+        bits.extend([
+            s.x.to_bits(),
+            s.y.to_bits(),
+            s.theta.to_bits(),
+            s.v.to_bits(),
+        ]);
+    }
 }

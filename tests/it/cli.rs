@@ -1,6 +1,6 @@
 //! The `ipgsim` binary: outputs, exit codes, listings.
 
-mod common;
+use crate::common;
 use std::process::Command;
 
 fn ipgsim(args: &[&str]) -> std::process::Output {

@@ -1,29 +1,15 @@
 //! Same scene and seed give bit-identical results at any thread count.
 
-mod common;
+use crate::common;
 use ipgsim::Scene;
 
 /// Runs a scene in a pool of `threads` and returns every state bit pattern and the events.
 fn fingerprint(scene: &Scene, threads: usize) -> (Vec<u64>, String) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    common::in_pool(threads, || {
         let mut sim = scene.simulation().unwrap();
         let mut bits = Vec::new();
-        let mut record = |sim: &ipgsim::Simulation| {
-            for s in &sim.world().states {
-                bits.extend([
-                    s.x.to_bits(),
-                    s.y.to_bits(),
-                    s.theta.to_bits(),
-                    s.v.to_bits(),
-                ]);
-            }
-        };
-        record(&sim);
-        sim.run(&mut record);
+        common::push_state_bits(&sim, &mut bits);
+        sim.run(|sim| common::push_state_bits(sim, &mut bits));
         (bits, serde_json::to_string(sim.events()).unwrap())
     })
 }

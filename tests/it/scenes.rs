@@ -1,6 +1,6 @@
 //! Every shipped scene validates and runs; the built-in lists match the folders.
 
-mod common;
+use crate::common;
 use ipgsim::{Scene, builtin};
 
 fn yaml_stems(dir: &str) -> Vec<String> {
@@ -89,4 +89,16 @@ fn every_profile_loads() {
         );
         common::scene(&yaml).unwrap_or_else(|e| panic!("{stem}: {e}"));
     }
+}
+
+#[test]
+fn a_folder_named_like_a_builtin_does_not_shadow_it() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("hallway_standard")).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ipgsim"))
+        .args(["validate", "hallway_standard"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

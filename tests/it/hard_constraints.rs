@@ -20,8 +20,8 @@ fn closest_pair(xs: &[f64], n: usize, steps: usize) -> f64 {
 
 #[test]
 fn hard_minimum_distance_on_the_reference_game() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference/ipg_game_T20.json");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ipg_game_T20.json");
     let r = reference::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
     let g = &r.game;
     let x0 = g.x0();

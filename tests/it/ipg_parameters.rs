@@ -1,7 +1,7 @@
 //! IPG parameters: bad values are config errors naming the field; every strategy can be
 //! switched off; results do not depend on the thread count.
 
-mod common;
+use crate::common;
 use ipgsim::Scene;
 
 fn with_planner(planner: &str) -> Result<Scene, ipgsim::SceneError> {
@@ -98,25 +98,12 @@ fn ipg_episodes_are_identical_at_one_and_two_threads() {
     let mut scene = Scene::load("scenarios/ipg_hallway.yaml").unwrap();
     scene.settings.max_steps = 150;
     let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut sim = scene.simulation().unwrap();
-                let mut bits = Vec::new();
-                sim.run(|s| {
-                    for st in &s.world().states {
-                        bits.extend([
-                            st.x.to_bits(),
-                            st.y.to_bits(),
-                            st.theta.to_bits(),
-                            st.v.to_bits(),
-                        ]);
-                    }
-                });
-                bits
-            })
+        common::in_pool(threads, || {
+            let mut sim = scene.simulation().unwrap();
+            let mut bits = Vec::new();
+            sim.run(|s| common::push_state_bits(s, &mut bits));
+            bits
+        })
     };
     let one = run(1);
     // Well into the interaction (the episode may end before max_steps).

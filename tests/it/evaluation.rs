@@ -2,6 +2,8 @@
 
 use std::path::Path;
 
+use crate::common;
+
 use ipgsim::Scene;
 use ipgsim::eval::{EpisodeOutcome, EpisodeRecord, EvalOptions, SampleSpec, evaluate, sample};
 use ipgsim::geometry::Vec2;
@@ -202,11 +204,8 @@ fn options(out: &Path, seeds: std::ops::Range<u64>) -> EvalOptions {
         agents: Some(2),
         seeds,
         out: out.to_path_buf(),
-        ablate: vec![],
         steps: Some(250),
-        solo: true,
-        metrics: Default::default(),
-        progress: false,
+        ..Default::default()
     }
 }
 
@@ -302,11 +301,7 @@ fn eval_results_do_not_depend_on_the_thread_count() {
             steps: Some(120),
             ..options(&out, 0..2)
         };
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| evaluate(&opts).unwrap());
+        common::in_pool(threads, || evaluate(&opts).unwrap());
         let mut rs = records(&out);
         rs.sort_by_key(|r| (r.variant.clone(), r.seed));
         (

@@ -1,12 +1,11 @@
-//! The reference imagined game (shared/reference/ipg_game_T20.json) is solved to a cost at
+//! The reference imagined game (tests/data/ipg_game_T20.json) is solved to a cost at
 //! or below the independent implementation's optimum.
 
 use ipgsim::ilqr::{Settings, Status, Workspace, solve};
 use ipgsim::ipg::reference;
 
 fn reference_file() -> String {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference/ipg_game_T20.json");
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/ipg_game_T20.json");
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 

@@ -1,7 +1,7 @@
 //! Each kind of bad scene is rejected with the file, line, column, field path and
 //! what is allowed; never a panic.
 
-mod common;
+use crate::common;
 use ipgsim::SceneError;
 
 const BASE: &str = "name: t
@@ -266,4 +266,59 @@ fn garbage_never_panics() {
     ] {
         let _ = common::scene(junk);
     }
+}
+
+#[test]
+fn a_start_at_a_circle_centre_is_an_overlap() {
+    let yaml = common::open_scene(
+        "obstacles:\n  - {shape: circle, center: [0, 0], radius: 1}",
+        "  - {profile: blind, start: {position: [0, 0]}, goal: {position: [5, 0]}}\n",
+    );
+    let e = common::scene(&yaml).unwrap_err();
+    assert!(e.message.contains("overlaps obstacles[0]"), "{e}");
+}
+
+#[test]
+fn scene_names_are_plain_folder_names() {
+    for bad in ["\"\"", "/tmp/evil", "../up", ".."] {
+        let yaml = common::open_scene(
+            "",
+            "  - {profile: blind, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n",
+        )
+        .replace("name: open", &format!("name: {bad}"));
+        let e = common::scene(&yaml).unwrap_err();
+        assert_eq!(e.path, "name", "{bad}: {e}");
+    }
+}
+
+#[test]
+fn a_star_polygon_is_not_convex() {
+    let yaml = common::open_scene(
+        "obstacles:\n  - {shape: polygon, vertices: [[0, 3], [0.9, -1.2], [-1.4, 1.6], [1.4, 1.6], [-0.9, -1.2]]}",
+        "  - {profile: blind, start: {position: [-5, 0]}, goal: {position: [5, 0]}}\n",
+    );
+    let e = common::scene(&yaml).unwrap_err();
+    assert_eq!(e.path, "obstacles[0].vertices", "{e}");
+}
+
+#[test]
+fn planner_errors_from_a_profile_have_a_line() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("agents")).unwrap();
+    std::fs::write(
+        dir.path().join("agents/slow.yaml"),
+        "radius: 0.3\nplanner:\n  type: blind\n  speed: 0\n",
+    )
+    .unwrap();
+    let yaml = "name: s\nboundary: {min: [-5, -5], max: [5, 5]}\nagents:\n  - {profile: slow, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n";
+    let e = ipgsim::Scene::from_yaml(yaml, "s.yaml", Some(dir.path())).unwrap_err();
+    assert_eq!(e.path, "planner.speed");
+    assert_eq!(e.line, Some(4), "{e}");
+}
+
+#[test]
+fn an_infinite_boundary_is_rejected() {
+    let yaml = "name: inf\nboundary: {min: [-1e308, -1], max: [1e308, 1]}\nagents:\n  - {profile: blind, start: {position: [0, 0]}, goal: {position: [0.5, 0]}}\n";
+    let e = common::scene(yaml).unwrap_err();
+    assert_eq!(e.path, "boundary", "{e}");
 }

@@ -2,7 +2,7 @@
 #![allow(clippy::needless_range_loop, clippy::manual_memcpy, clippy::err_expect)]
 //! scenes and configuration errors.
 
-mod common;
+use crate::common;
 
 use common::{open_scene, scene};
 use ipgsim::geometry::Vec2;

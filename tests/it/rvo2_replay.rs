@@ -1,9 +1,9 @@
-//! ORCA against the reference library's own answers (../shared/reference/rvo2_circle8.csv,
+//! ORCA against the reference library's own answers (tests/data/rvo2_circle8.csv,
 //! RVO2 2.0.3 in double precision): every step is replayed from the recorded states and
 //! the new velocities must match to 1e-6, with both solvers, including the fallback cases.
 
+use crate::common;
 use ipgsim::geometry::Vec2;
-mod common;
 
 use common::rvo2_example_velocity;
 use ipgsim::orca::{Selection, Solver};
@@ -16,10 +16,7 @@ struct Row {
 }
 
 fn load() -> Vec<Vec<Row>> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference/rvo2_circle8.csv"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/rvo2_circle8.csv");
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let mut steps: Vec<Vec<Row>> = Vec::new();
     for line in text.lines().skip(1) {

@@ -13,11 +13,8 @@ fn table1_ipg(scene: &str) -> (usize, usize, String) {
         agents: Some(2),
         seeds: 0..20,
         out: dir.path().to_path_buf(),
-        ablate: vec![],
-        steps: None,
         solo: false,
-        metrics: Default::default(),
-        progress: false,
+        ..Default::default()
     };
     let r = evaluate(&opts).unwrap();
     let row = &r.summary[0];

@@ -2,12 +2,13 @@
 //! config error and planner failure gives its own message; a social-force agent crosses
 //! the hallway among blind agents.
 
-mod common;
+use crate::common;
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
-use ipgsim::plugin::{self, PluginError};
+use ipgsim::plugin::{PluginError, PluginLibrary};
+use ipgsim::registry::Registry;
 use ipgsim::sim::{EndReason, EventKind, Outcome};
 use ipgsim::{AgentId, Scene, SceneError};
 
@@ -92,24 +93,48 @@ fn c_plugin(source: &str, out_name: &str, defines: &[&str]) -> PathBuf {
     out
 }
 
+/// The registry these tests load their plugins into (one for the whole test binary, as a
+/// program would keep one).
+static REGISTRY: Mutex<Option<Registry>> = Mutex::new(None);
+
+fn load(path: impl AsRef<std::path::Path>) -> Result<Arc<PluginLibrary>, PluginError> {
+    let mut r = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
+    r.get_or_insert_with(Registry::linked).load_plugin(path)
+}
+
+fn registry() -> Registry {
+    let r = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
+    r.clone().unwrap_or_default()
+}
+
+/// A scene from YAML, as a file in scenarios/, read with the plugins loaded so far.
+fn scene(yaml: &str) -> Result<Scene, SceneError> {
+    Scene::from_yaml_with(
+        yaml,
+        "test.yaml",
+        Some(&common::root().join("scenarios")),
+        &registry(),
+    )
+}
+
 fn social_force() -> PathBuf {
     let p = rust_plugin("social_force");
-    plugin::load(&p).unwrap();
+    load(&p).unwrap();
     p
 }
 
 fn faulty() {
-    plugin::load(rust_plugin("faulty_plugin")).unwrap();
+    load(rust_plugin("faulty_plugin")).unwrap();
 }
 
 fn c_example() -> PathBuf {
     let p = c_plugin("plugins/c_example/c_example.c", "c_example", &[]);
-    plugin::load(&p).unwrap();
+    load(&p).unwrap();
     p
 }
 
 fn scene_err(yaml: &str) -> SceneError {
-    match common::scene(yaml) {
+    match scene(yaml) {
         Ok(_) => panic!("accepted:\n{yaml}"),
         Err(e) => e,
     }
@@ -128,7 +153,7 @@ fn one_agent(planner: &str) -> String {
 
 #[test]
 fn a_missing_file_is_named() {
-    let e = plugin::load("/no/such/libplugin.so").unwrap_err();
+    let e = load("/no/such/libplugin.so").unwrap_err();
     assert!(matches!(e, PluginError::NotFound { .. }), "{e:?}");
     assert_eq!(e.to_string(), "plugin /no/such/libplugin.so: no such file");
 }
@@ -136,7 +161,7 @@ fn a_missing_file_is_named() {
 #[test]
 fn a_library_without_the_symbols_is_not_a_plugin() {
     let p = c_plugin("tests/fixtures/c/not_a_plugin.c", "not_a_plugin", &[]);
-    let e = plugin::load(&p).unwrap_err();
+    let e = load(&p).unwrap_err();
     assert!(
         matches!(
             e,
@@ -157,7 +182,7 @@ fn a_library_without_the_symbols_is_not_a_plugin() {
 #[test]
 fn a_wrong_abi_version_is_refused_before_anything_else() {
     let p = c_plugin("tests/fixtures/c/wrong_abi.c", "wrong_abi", &[]);
-    let e = plugin::load(&p).unwrap_err();
+    let e = load(&p).unwrap_err();
     assert!(
         matches!(
             e,
@@ -175,7 +200,7 @@ fn a_wrong_abi_version_is_refused_before_anything_else() {
 #[test]
 fn a_wrong_struct_size_is_refused() {
     let p = c_plugin("tests/fixtures/c/bad_layout.c", "bad_layout", &[]);
-    let e = plugin::load(&p).unwrap_err();
+    let e = load(&p).unwrap_err();
     match &e {
         PluginError::Layout {
             what,
@@ -194,7 +219,7 @@ fn a_wrong_struct_size_is_refused() {
 fn a_type_defined_twice_names_both_sources() {
     let first = c_example();
     let copy = c_plugin("plugins/c_example/c_example.c", "c_example_copy", &[]);
-    let e = plugin::load(&copy).unwrap_err();
+    let e = load(&copy).unwrap_err();
     let PluginError::Duplicate {
         name,
         first: a,
@@ -214,28 +239,64 @@ fn a_type_defined_twice_names_both_sources() {
         "c_example_blind",
         &["-DC_SEEK_TYPE=\"blind\""],
     );
-    let e = plugin::load(&shadow).unwrap_err();
+    let e = load(&shadow).unwrap_err();
     assert!(
         matches!(&e, PluginError::Duplicate { name, first, .. } if name == "blind" && first.contains("ipgsim itself")),
         "{e:?}"
     );
     // The loser registered nothing: `blind` is still the built-in.
-    assert!(plugin::find_type("blind").is_none());
+    assert!(registry().plugin_type("blind").is_none());
 }
 
 #[test]
 fn loading_the_same_file_twice_is_a_no_op() {
     let p = social_force();
-    let a = plugin::load(&p).unwrap();
-    let b = plugin::load(&p).unwrap();
+    let a = load(&p).unwrap();
+    let b = load(&p).unwrap();
     assert!(std::sync::Arc::ptr_eq(&a, &b));
     assert_eq!(a.types, vec!["social_force".to_string()]);
     assert_eq!(a.name, "social_force");
-    let t = plugin::find_type("social_force").unwrap();
+    let t = registry().plugin_type("social_force").unwrap().clone();
     assert!(t.description.contains("social force"), "{}", t.description);
     assert_eq!(t.config_schema["type"], "object");
     assert!(t.config_schema["properties"]["relaxation_time"].is_object());
-    assert!(ipgsim::planner::registered_planner_types().contains(&"social_force".to_string()));
+    assert!(registry().names().contains(&"social_force".to_string()));
+}
+
+#[test]
+fn registries_are_values_a_plugin_loads_into_one_only() {
+    let p = rust_plugin("social_force");
+    let mut a = Registry::linked();
+    a.load_plugin(&p).unwrap();
+    assert!(a.plugin_type("social_force").is_some());
+    let b = Registry::linked();
+    assert!(b.plugin_type("social_force").is_none());
+    assert!(!b.names().contains(&"social_force".to_string()));
+    let yaml = one_agent("{type: social_force}");
+    let root = common::root().join("scenarios");
+    let s = Scene::from_yaml_with(&yaml, "a.yaml", Some(&root), &a).unwrap();
+    assert_eq!(s.agents[0].planner_type(), "social_force");
+    let e = Scene::from_yaml_with(&yaml, "b.yaml", Some(&root), &b).unwrap_err();
+    assert!(
+        e.message.contains("unknown planner type `social_force`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_scenes_own_plugins_stay_in_its_registry() {
+    let lib = rust_plugin("social_force");
+    let yaml = one_agent("{type: social_force}").replace(
+        "agents:\n",
+        &format!("plugins: [{}]\nagents:\n", lib.display()),
+    );
+    let caller = Registry::linked();
+    let s = Scene::from_yaml_with(&yaml, "s.yaml", None, &caller).unwrap();
+    assert!(s.registry.plugin_type("social_force").is_some());
+    assert!(caller.plugin_type("social_force").is_none());
+    // Variants of the scene (as `eval` samples them) are read with the scene's registry.
+    let v = s.variant(&s.file, "s.yaml#variant").unwrap();
+    assert_eq!(v.agents[0].planner_type(), "social_force");
 }
 
 // ---- Scenes ---------------------------------------------------------------------------
@@ -275,7 +336,7 @@ fn a_plugin_config_error_in_a_profile_points_at_the_profile() {
         "",
         "  - {name: a, profile: walker, start: {position: [-5, 0]}, goal: {position: [5, 0]}}\n",
     );
-    let e = Scene::from_yaml(&yaml, "s.yaml", Some(dir.path())).unwrap_err();
+    let e = Scene::from_yaml_with(&yaml, "s.yaml", Some(dir.path()), &registry()).unwrap_err();
     assert!(e.file.ends_with("walker.yaml"), "{e}");
     assert_eq!(e.path, "planner", "{e}");
     assert_eq!(e.line, Some(2), "{e}");
@@ -304,11 +365,11 @@ fn unknown_types_list_the_plugin_types_too() {
 #[test]
 fn fields_before_type_are_read_for_builtin_and_plugin_types() {
     social_force();
-    let s = common::scene(&one_agent("{heading_gain: 3, type: blind}")).unwrap();
+    let s = scene(&one_agent("{heading_gain: 3, type: blind}")).unwrap();
     assert_eq!(s.agents[0].planner_type(), "blind");
     let e = scene_err(&one_agent("{heading_gian: 3, type: blind}"));
     assert!(e.message.contains("unknown field `heading_gian`"), "{e}");
-    let s = common::scene(&one_agent("{desired_speed: 1, type: social_force}")).unwrap();
+    let s = scene(&one_agent("{desired_speed: 1, type: social_force}")).unwrap();
     assert_eq!(s.agents[0].planner_type(), "social_force");
     let e = scene_err(&one_agent("{desired_speed: 1}"));
     assert!(e.message.contains("planner needs a `type`"), "{e}");
@@ -326,7 +387,7 @@ fn a_scene_loads_its_plugins_relative_to_its_file() {
         .replace("agents:\n", &format!("plugins: [lib/{name}]\nagents:\n"));
     let file = dir.path().join("scene.yaml");
     std::fs::write(&file, &yaml).unwrap();
-    let scene = Scene::load(file.to_str().unwrap()).unwrap();
+    let scene = Scene::load_with(file.to_str().unwrap(), &registry()).unwrap();
     assert_eq!(scene.agents[0].planner_type(), "social_force");
     // Written back, the planner keeps its plugin type and fields.
     let json = serde_json::to_value(&scene.file).unwrap();
@@ -336,7 +397,7 @@ fn a_scene_loads_its_plugins_relative_to_its_file() {
     // A plugin that is not there: the scene's error points at the list entry.
     let bad = yaml.replace(&format!("lib/{name}"), "lib/libnothing.so");
     std::fs::write(&file, &bad).unwrap();
-    let e = Scene::load(file.to_str().unwrap()).unwrap_err();
+    let e = Scene::load_with(file.to_str().unwrap(), &registry()).unwrap_err();
     assert_eq!(e.path, "plugins[0]", "{e}");
     assert_eq!(e.line, Some(6), "{e}");
     assert!(e.message.contains("libnothing.so: no such file"), "{e}");
@@ -346,11 +407,12 @@ fn a_scene_loads_its_plugins_relative_to_its_file() {
 
 fn hallway() -> Scene {
     social_force();
-    Scene::load(
+    Scene::load_with(
         common::root()
             .join("plugins/social_force/hallway_mixed.yaml")
             .to_str()
             .unwrap(),
+        &registry(),
     )
     .unwrap()
 }
@@ -406,11 +468,7 @@ fn a_social_force_agent_crosses_the_hallway_among_blind_agents() {
 fn plugin_agents_give_the_same_result_at_any_thread_count() {
     let scene = hallway();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::in_pool(threads, || {
             let mut sim = scene.simulation().unwrap();
             let mut states = Vec::new();
             sim.run(|s| states.extend(s.world().states.iter().copied()));
@@ -429,7 +487,7 @@ fn a_c_plugin_agent_reaches_its_goal() {
         "",
         "  - {name: c, planner: {type: c_seek, speed: 1.0}, start: {position: [-5, 0]}, goal: {position: [5, 1]}}\n  - {name: h, dynamics: holonomic, planner: {type: c_seek}, start: {position: [0, -5]}, goal: {position: [0, -8]}}\n",
     );
-    let scene = common::scene(&yaml).unwrap();
+    let scene = scene(&yaml).unwrap();
     let mut sim = scene.simulation().unwrap();
     assert_eq!(sim.run(|_| {}), EndReason::AllDone, "{:?}", sim.events());
     assert_eq!(sim.outcome(AgentId(0)), Outcome::Reached);
@@ -447,7 +505,7 @@ fn a_c_plugin_agent_waits_for_someone_ahead() {
         "on_goal: stay",
         "  - {name: c, planner: {type: c_seek, gap: 0.5}, start: {position: [-5, 0]}, goal: {position: [5, 0]}}\n  - {name: blocker, planner: {type: external}, start: {position: [0, 0]}, goal: {position: [0, 0.1]}}\n",
     );
-    let scene = common::scene(&yaml).unwrap();
+    let scene = scene(&yaml).unwrap();
     let mut sim = scene.simulation().unwrap();
     let end = sim.run(|_| {});
     assert_eq!(end, EndReason::MaxSteps, "{:?}", sim.events());
@@ -467,7 +525,7 @@ fn faulty_run(mode: &str, extra: &str) -> ipgsim::Simulation {
             "  - {{name: f, planner: {{type: faulty, mode: {mode}, fail_at: 5}}, start: {{position: [-5, 0]}}, goal: {{position: [5, 0]}}}}\n  - {{name: b, profile: blind, start: {{position: [-5, 3]}}, goal: {{position: [5, 3]}}}}\n"
         ),
     );
-    let scene = common::scene(&yaml).unwrap();
+    let scene = scene(&yaml).unwrap();
     let mut sim = scene.simulation().unwrap();
     sim.run(|_| {});
     sim

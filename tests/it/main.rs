@@ -1,0 +1,22 @@
+//! The integration tests, one binary: each module checks one behaviour of ipgsim as a
+//! user meets it (through the library, the `ipgsim` binary or a plugin).
+
+mod common;
+
+mod cli;
+mod determinism;
+mod evaluation;
+mod hard_constraints;
+mod ipg_behaviour;
+mod ipg_parameters;
+mod orca;
+mod outputs;
+mod paper_tables;
+mod perception;
+mod plugins;
+mod reference_game;
+mod routes;
+mod rvo2_replay;
+mod scenes;
+mod stepping;
+mod validation;
