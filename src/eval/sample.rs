@@ -100,6 +100,9 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
             ));
         }
     }
+    for p in &spec.mix {
+        check_mix_profile(scene, p)?;
+    }
     let templates: Vec<AgentEntry> = if spec.mix.is_empty() {
         scene.file.agents.clone()
     } else {
@@ -315,6 +318,38 @@ fn profile_stem(p: &str) -> String {
 /// A profile path given on the command line is relative to the working directory: made
 /// absolute here, as the scene would look it up beside itself. Names stay names (profiles
 /// found in files are made absolute after lookup, in [`configuration`]).
+/// A `--mix` entry that names no profile is the command line's mistake, not the scene's:
+/// say so, and say when the name is a planner type rather than a profile.
+fn check_mix_profile(scene: &Scene, p: &str) -> Result<(), SceneError> {
+    let e = match scene.profile(&absolute_profile(p)) {
+        Ok(_) => return Ok(()),
+        Err(e) => e,
+    };
+    if e.file != scene.source {
+        // Found but unusable: the error points into the profile file.
+        return Err(e);
+    }
+    let is_type = scene.registry.names().iter().any(|t| t == p);
+    Err(SceneError {
+        file: "--mix".into(),
+        line: None,
+        column: None,
+        path: String::new(),
+        message: format!(
+            "{}{}",
+            e.message,
+            if is_type {
+                format!(
+                    "; `{p}` is a planner type, but --mix takes agent profiles: write one (e.g. \
+                     agents/{p}.yaml with `planner: {{type: {p}}}`) and name it"
+                )
+            } else {
+                String::new()
+            }
+        ),
+    })
+}
+
 fn absolute_profile(p: &str) -> String {
     let looks_like_path = p.ends_with(".yaml") || p.contains('/');
     if !looks_like_path {

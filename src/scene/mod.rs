@@ -632,6 +632,30 @@ fn parse_and_resolve(
     })
 }
 
+/// The entry of `known` nearest to `word` in edits, if at most two edits away (a typo).
+pub(crate) fn closest<'a>(word: &str, known: &'a [String]) -> Option<&'a str> {
+    fn edits(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut prev = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let here = row[j + 1];
+                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(here + 1);
+                prev = here;
+            }
+        }
+        row[b.len()]
+    }
+    known
+        .iter()
+        .map(|k| (edits(word, k), k))
+        .filter(|(d, k)| *d <= 2 && *d < k.len())
+        .min()
+        .map(|(_, k)| k.as_str())
+}
+
 /// The seed of agent `id`'s randomness: a SplitMix64 mix of the scene seed and the id.
 pub fn agent_seed(seed: u64, id: AgentId) -> u64 {
     let mut z = seed
@@ -996,20 +1020,9 @@ impl Resolver<'_> {
         if let Some((p, _, _)) = self.profiles.get(name) {
             return Ok(p.clone());
         }
-        let (text, src) = self.find_profile(name).ok_or_else(|| {
-            self.err(
-                path,
-                format!(
-                    "no agent profile `{name}` (looked in {}); built-in profiles: {}",
-                    self.profile_dirs()
-                        .iter()
-                        .map(|d| d.display().to_string())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    builtin::profile_names().join(", ")
-                ),
-            )
-        })?;
+        let (text, src) = self
+            .find_profile(name)
+            .ok_or_else(|| self.err(path, self.no_profile_message(name)))?;
         let parsed = yaml::parse::<Profile>(&src, &text)?;
         let p = parsed.value;
         let perr = |field: &str, msg: String| {
@@ -1053,6 +1066,42 @@ impl Resolver<'_> {
         self.profiles
             .insert(name.to_string(), (p.clone(), src, parsed.spans));
         Ok(p)
+    }
+
+    /// Why profile `name` was not found: where it was looked for, the built-ins, and the
+    /// closest known name when one is near.
+    fn no_profile_message(&self, name: &str) -> String {
+        let dirs = self.profile_dirs();
+        let looked = if dirs.is_empty() {
+            "no profile folders: the scene is not a file and IPGSIM_AGENTS_PATH is unset".to_string()
+        } else {
+            format!(
+                "looked in {}",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        let mut known: Vec<String> = builtin::profile_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for d in &dirs {
+            if let Ok(entries) = std::fs::read_dir(d) {
+                known.extend(entries.filter_map(|e| {
+                    let p = e.ok()?.path();
+                    (p.extension()? == "yaml").then(|| p.file_stem()?.to_str().map(String::from))?
+                }));
+            }
+        }
+        let hint = closest(name, &known)
+            .map(|k| format!("; did you mean `{k}`?"))
+            .unwrap_or_default();
+        format!(
+            "no agent profile `{name}` ({looked}); built-in profiles: {}{hint}",
+            builtin::profile_names().join(", ")
+        )
     }
 
     fn profile_dirs(&self) -> Vec<PathBuf> {
