@@ -66,6 +66,7 @@ pub struct AugmentedReport {
     pub cost: f64,
     /// Largest constraint value at the solution (<= tolerance when satisfied).
     pub max_violation: f64,
+    /// Outer (multiplier) iterations run.
     pub outer_iterations: usize,
     /// Total iLQR iterations over all outer iterations.
     pub inner_iterations: usize,

@@ -24,13 +24,19 @@ pub fn solve<D: Dynamics, C: Cost>(
 /// limit; a solve run in rounds of any length takes exactly the same steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Solve {
+    /// Cost of the current trajectory (the one in the workspace's `xs`, `us`).
     j: f64,
+    /// Regularisation added to the diagonal of `Q_uu`.
     mu: f64,
+    /// Iterations started.
     iter: usize,
+    /// The cost is nonnegative: trial rollouts stop once they reach `j`.
     early_exit: bool,
     /// The next backward pass takes the exact curvature (see [`Settings::newton_switch`]).
     newton: bool,
+    /// The solve has ended; `report` is final.
     done: bool,
+    /// The outcome so far.
     report: Report,
 }
 

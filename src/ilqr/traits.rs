@@ -6,7 +6,9 @@ use nalgebra::{DMatrix, DVector};
 
 /// System dynamics `x_{t+1} = f(x_t, u_t)` with analytic Jacobians.
 pub trait Dynamics {
+    /// The state dimension `nx`.
     fn state_dim(&self) -> usize;
+    /// The control dimension `nu`.
     fn control_dim(&self) -> usize;
     /// Writes `f(x, u)` into `next`.
     fn step(&self, x: &[f64], u: &[f64], next: &mut [f64]);
@@ -43,10 +45,13 @@ pub trait Dynamics {
 
 /// Derivatives of a stage cost at one `(x, u)`; buffers arrive zeroed.
 pub struct StageDerivatives {
+    /// `dl/dx` (`nx`).
     pub lx: DVector<f64>,
+    /// `dl/du` (`nu`).
     pub lu: DVector<f64>,
-    /// Must be positive semidefinite (project indefinite blocks).
+    /// `d2l/dx2` (`nx x nx`). Must be positive semidefinite (project indefinite blocks).
     pub lxx: DMatrix<f64>,
+    /// `d2l/du2` (`nu x nu`). Must be positive semidefinite.
     pub luu: DMatrix<f64>,
     /// `d2l/du dx` (`nu x nx`).
     pub lux: DMatrix<f64>,

@@ -6,6 +6,7 @@ use super::StageDerivatives;
 
 /// Buffers for problems of one size, allocated once and reused across solves.
 pub struct Workspace {
+    /// The sizes this workspace fits: state, control, horizon (steps).
     pub(super) nx: usize,
     pub(super) nu: usize,
     pub(super) horizon: usize,
@@ -13,34 +14,51 @@ pub struct Workspace {
     pub xs: Vec<f64>,
     /// Controls `u_0..u_{T-1}`, flattened.
     pub us: Vec<f64>,
+    /// The line search's trial trajectory (swapped with `xs`, `us` when accepted).
     pub(super) new_xs: Vec<f64>,
     pub(super) new_us: Vec<f64>,
+    /// Feedforward gains `k_t` (`nu`), flattened over t.
     pub(super) gains_k: Vec<f64>,
     /// Feedback gains `K_t'` (`nx x nu`, column-major), flattened over t.
     pub(super) gains_kt: Vec<f64>,
+    /// Dense Jacobians `f_x`, `f_u`, for dynamics without
+    /// [`Dynamics::jacobian_nonzeros`](super::Dynamics::jacobian_nonzeros).
     pub(super) fx: DMatrix<f64>,
     pub(super) fu: DMatrix<f64>,
+    /// The Jacobians' nonzeros `(row, col, value)`, column-major.
     pub(super) nz_fx: Vec<(usize, usize, f64)>,
     pub(super) nz_fu: Vec<(usize, usize, f64)>,
+    /// The stage cost's derivatives at the current step.
     pub(super) d: StageDerivatives,
+    /// Value gradient and Hessian (at `t + 1` until step `t` overwrites them).
     pub(super) vx: DVector<f64>,
     pub(super) vxx: DMatrix<f64>,
+    /// Costates of the exact gradient at `t` and `t + 1`.
     pub(super) lam: DVector<f64>,
     pub(super) lam_next: DVector<f64>,
+    /// Q-function gradient.
     pub(super) qx: DVector<f64>,
     pub(super) qu: DVector<f64>,
+    /// `V_xx f_x` (`nx x nx`) and `V_xx f_u` (`nx x nu`).
     pub(super) vf: DMatrix<f64>,
     pub(super) vg: DMatrix<f64>,
+    /// Q-function Hessian blocks `Q_xx`, `Q_uu`.
     pub(super) qxx: DMatrix<f64>,
     pub(super) quu: DMatrix<f64>,
+    /// `(V_xx f_x)'`.
     pub(super) vft: DMatrix<f64>,
+    /// `Q_ux'` (`nx x nu`).
     pub(super) quxt: DMatrix<f64>,
+    /// Cholesky factor of `Q_uu + mu I`.
     pub(super) chol: DMatrix<f64>,
+    /// `P = Q_ux' - mu K'` (`nx x nu`).
     pub(super) pt: DMatrix<f64>,
+    /// `x - x_bar` in the trial rollout.
     pub(super) dx: Vec<f64>,
 }
 
 impl Workspace {
+    /// Zeroed buffers for `nx` states, `nu` controls and `horizon` steps.
     pub fn new(nx: usize, nu: usize, horizon: usize) -> Self {
         let z = |r, c| DMatrix::zeros(r, c);
         Self {
@@ -86,6 +104,8 @@ impl Workspace {
     pub fn fits(&self, nx: usize, nu: usize, horizon: usize) -> bool {
         self.nx == nx && self.nu == nu && self.horizon == horizon
     }
+
+    /// The number of steps `T`.
     pub fn horizon(&self) -> usize {
         self.horizon
     }
