@@ -237,6 +237,7 @@ pub fn show(name: &str) -> Result<String, AppError> {
                     builtin::scenario_names().join(", "),
                     builtin::profile_names().join(", ")
                 ),
+                more: Vec::new(),
             })),
         },
     }

@@ -280,6 +280,16 @@ impl OrcaConfig {
 impl PlannerConfig for OrcaConfig {
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
         self.validate()?;
+        if self.neighbor_dist > ctx.perception.range {
+            return Err(ConfigError::new(
+                "neighbor_dist",
+                format!(
+                    "{} m is beyond the agent's perception range ({} m): ORCA only sees the agents \
+                     it perceives; lower neighbor_dist or raise perception.range",
+                    self.neighbor_dist, ctx.perception.range
+                ),
+            ));
+        }
         let reference = match ctx.dynamics {
             Dynamics::Holonomic => None,
             Dynamics::Unicycle => {

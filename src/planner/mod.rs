@@ -12,7 +12,7 @@ pub use blind::{Blind, BlindConfig};
 pub(crate) use blind::{approach_speed, track};
 pub use external::{External, ExternalConfig, WhenUnset};
 
-use crate::agent::{AgentId, Goal};
+use crate::agent::{AgentId, Goal, Perception};
 use crate::dynamics::{Control, Dynamics, Limits, State};
 use crate::geometry::Vec2;
 use crate::map::Map;
@@ -151,6 +151,8 @@ pub struct BuildContext<'a> {
     pub dt: f64,
     /// A seed for this agent's randomness, derived from the scene seed and the agent id.
     pub seed: u64,
+    /// What the agent can perceive (a planner's own ranges must fit inside it).
+    pub perception: Perception,
 }
 
 /// A planner configuration that cannot be used.

@@ -26,8 +26,10 @@ use crate::sim::{OnCollision, OnGoal, OnPlannerError, SimSettings, Simulation};
 
 pub use locate::SpanTree;
 
-/// A scene that cannot be used, and where.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// A scene that cannot be used, and where. When a scene has several independent mistakes
+/// (in different obstacles, zones or agents), the first is this error and the others are
+/// in [`SceneError::more`]; `Display` shows them all, one per line.
+#[derive(Clone, PartialEq, thiserror::Error)]
 pub struct SceneError {
     /// The file (or `builtin:NAME`).
     pub file: String,
@@ -37,7 +39,34 @@ pub struct SceneError {
     pub column: Option<u64>,
     /// Field path, e.g. `agents[1].limits.v_min` (empty for the whole document).
     pub path: String,
+    /// What is wrong and what is allowed.
     pub message: String,
+    /// Further independent errors of the same scene, in file order.
+    pub more: Vec<SceneError>,
+}
+
+impl SceneError {
+    /// The first error of `errors` with the others as [`SceneError::more`]; `None` when
+    /// there is none.
+    pub fn collect(errors: Vec<SceneError>) -> Option<SceneError> {
+        let mut it = errors.into_iter();
+        let mut first = it.next()?;
+        first.more.extend(it);
+        Some(first)
+    }
+
+    /// This error and the further ones, in order.
+    pub fn all(&self) -> impl Iterator<Item = &SceneError> {
+        std::iter::once(self).chain(self.more.iter())
+    }
+}
+
+/// Shows the `Display` text, so that `main` returning a `SceneError` prints the location
+/// and message rather than the struct.
+impl std::fmt::Debug for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(self, f)
+    }
 }
 
 impl std::fmt::Display for SceneError {
@@ -52,7 +81,11 @@ impl std::fmt::Display for SceneError {
         if !self.path.is_empty() {
             write!(f, ": {}", self.path)?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", self.message)?;
+        for e in &self.more {
+            write!(f, "\n{e}")?;
+        }
+        Ok(())
     }
 }
 
@@ -109,6 +142,7 @@ impl SceneFile {
             column: None,
             path: String::new(),
             message: format!("cannot write the scene as YAML: {message}"),
+            more: Vec::new(),
         })
     }
 }
@@ -431,6 +465,7 @@ impl Scene {
                     )
                 }
             ),
+            more: Vec::new(),
         })?;
         Self::from_yaml_with(&text, path_or_name, path.parent(), registry)
     }
@@ -491,6 +526,7 @@ impl Scene {
                 column: None,
                 path: String::new(),
                 message: "must be at least 1".into(),
+                more: Vec::new(),
             });
         }
         self.settings.max_steps = steps;
@@ -528,6 +564,7 @@ impl Scene {
                     limits: a.spec.limits,
                     dt: self.settings.dt,
                     seed: agent_seed(self.seed, a.spec.id),
+                    perception: a.spec.perception,
                 };
                 a.planner.build(&ctx).map_err(|e| SceneError {
                     file: self.source.clone(),
@@ -539,6 +576,7 @@ impl Scene {
                         f => format!("agents[{}].planner.{f}", a.spec.id),
                     },
                     message: e.message,
+                    more: Vec::new(),
                 })
             })
             .collect()
@@ -560,6 +598,7 @@ impl Scene {
             column: None,
             path: String::new(),
             message: e.to_string(),
+            more: Vec::new(),
         })
     }
 }
@@ -572,6 +611,7 @@ fn env_registry() -> Result<Registry, SceneError> {
         column: None,
         path: String::new(),
         message: e.to_string(),
+        more: Vec::new(),
     })
 }
 
@@ -607,6 +647,7 @@ fn with_scene_plugins(
                 column: loc.map(|l| l.1),
                 path,
                 message: e.to_string(),
+                more: Vec::new(),
             }
         })?;
     }
@@ -642,7 +683,9 @@ pub(crate) fn closest<'a>(word: &str, known: &'a [String]) -> Option<&'a str> {
             row[0] = i + 1;
             for (j, cb) in b.iter().enumerate() {
                 let here = row[j + 1];
-                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(here + 1);
+                row[j + 1] = (prev + usize::from(ca != *cb))
+                    .min(row[j] + 1)
+                    .min(here + 1);
                 prev = here;
             }
         }
@@ -689,6 +732,7 @@ impl Resolver<'_> {
             column,
             path,
             message: message.into(),
+            more: Vec::new(),
         }
     }
 
@@ -728,38 +772,61 @@ impl Resolver<'_> {
             ));
         }
         self.check_perception("perception", &file.perception)?;
+        // From here on, mistakes in different obstacles, zones and agents are independent:
+        // all of them are reported at once.
+        let mut errors = Vec::new();
         let mut obstacles = Vec::new();
         for (k, entry) in file.obstacles.iter().enumerate() {
             let (name, shape) = entry.split();
-            let o = Obstacle::new(name, shape).map_err(|e| {
-                let field = match e {
-                    crate::geometry::ShapeError::NonPositive { field, .. } => field,
-                    _ => "vertices",
-                };
-                self.err(format!("obstacles[{k}].{field}"), e.to_string())
-            })?;
-            obstacles.push(o);
+            match Obstacle::new(name, shape) {
+                Ok(o) => obstacles.push(o),
+                Err(e) => {
+                    let field = match e {
+                        crate::geometry::ShapeError::NonPositive { field, .. } => field,
+                        _ => "vertices",
+                    };
+                    errors.push(self.err(format!("obstacles[{k}].{field}"), e.to_string()));
+                }
+            }
         }
         for (name, z) in &file.zones {
             let p = format!("zones.{name}");
             if !(z.min[0] < z.max[0] && z.min[1] < z.max[1]) {
-                return Err(self.err(&p, "min must be below max in both x and y"));
-            }
-            if !(b.contains(Vec2::new(z.min[0], z.min[1]))
+                errors.push(self.err(&p, "min must be below max in both x and y"));
+            } else if !(b.contains(Vec2::new(z.min[0], z.min[1]))
                 && b.contains(Vec2::new(z.max[0], z.max[1])))
             {
-                return Err(self.err(&p, "zone must lie inside the boundary"));
+                errors.push(self.err(&p, "zone must lie inside the boundary"));
             }
+        }
+        if file.zones.len() == 1 {
+            errors.push(self.err(
+                "zones",
+                "one zone is of no use: random configurations (`ipgsim sample`, `ipgsim eval`) put \
+                 each agent's start and goal in two different zones; add a second zone or remove `zones`",
+            ));
+        }
+        if obstacles.len() < file.obstacles.len()
+            && let Some(e) = SceneError::collect(std::mem::take(&mut errors))
+        {
+            // The agents are checked against the obstacles: without all of them, stop here.
+            return Err(e);
         }
         let map = Arc::new(Map::new(b, obstacles));
         if file.agents.is_empty() {
-            return Err(self.err("agents", "a scene needs at least one agent"));
+            errors.push(self.err("agents", "a scene needs at least one agent"));
         }
         let mut agents: Vec<SceneAgent> = Vec::new();
         for (i, entry) in file.agents.iter().enumerate() {
-            let a = self.agent(i, entry, &file, &map)?;
+            let a = match self.agent(i, entry, &file, &map) {
+                Ok(a) => a,
+                Err(e) => {
+                    errors.push(e);
+                    continue;
+                }
+            };
             if let Some(prev) = agents.iter().find(|p| p.spec.name == a.spec.name) {
-                return Err(self.err(
+                errors.push(self.err(
                     format!("agents[{i}].name"),
                     format!(
                         "name `{}` is already used by agent {}",
@@ -770,7 +837,7 @@ impl Resolver<'_> {
             for prev in &agents {
                 let d = (prev.start.position() - a.start.position()).norm();
                 if d < prev.spec.radius + a.spec.radius {
-                    return Err(self.err(
+                    errors.push(self.err(
                         format!("agents[{i}].start.position"),
                         format!(
                             "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m)",
@@ -780,8 +847,26 @@ impl Resolver<'_> {
                         ),
                     ));
                 }
+                // Agents that stay at (or keep moving on) their goals must fit there together.
+                let g = (prev.spec.goal.position() - a.spec.goal.position()).norm();
+                if file.on_goal != OnGoal::Remove && g < prev.spec.radius + a.spec.radius {
+                    errors.push(self.err(
+                        format!("agents[{i}].goal.position"),
+                        format!(
+                            "goal is {g:.3} m from the goal of agent {} `{}`, but their bodies need \
+                             {:.3} m: they would collide on arrival (move a goal, or use \
+                             `on_goal: remove` to take agents out at their goals)",
+                            prev.spec.id,
+                            prev.spec.name,
+                            prev.spec.radius + a.spec.radius
+                        ),
+                    ));
+                }
             }
             agents.push(a);
+        }
+        if let Some(e) = SceneError::collect(errors) {
+            return Err(e);
         }
         let scene = Scene {
             name: file.name.clone(),
@@ -833,6 +918,7 @@ impl Resolver<'_> {
                         column: loc.map(|l| l.1),
                         path,
                         message: format!("{} (used by agents[{i}])", e.message),
+                        more: Vec::new(),
                     }
                 }
                 None => self.err(e.path.clone(), e.message),
@@ -927,6 +1013,19 @@ impl Resolver<'_> {
         };
 
         let s = &e.start;
+        for (what, h) in [("start.heading", s.heading), ("goal.heading", g.heading)] {
+            if let Some(h) = h
+                && h.abs() > std::f64::consts::TAU
+            {
+                return Err(self.err(
+                    at(what),
+                    format!(
+                        "{h} is more than a full turn: headings are in radians (90 degrees is \
+                         1.5708, 180 degrees is 3.14159); give a value in [-6.2832, 6.2832]"
+                    ),
+                ));
+            }
+        }
         let p0 = Vec2::new(s.position[0], s.position[1]);
         let start = match s.velocity {
             Some(vel) => {
@@ -1037,6 +1136,7 @@ impl Resolver<'_> {
                 column,
                 path: field.to_string(),
                 message: msg,
+                more: Vec::new(),
             }
         };
         if !(p.radius > 0.0) {
@@ -1073,7 +1173,8 @@ impl Resolver<'_> {
     fn no_profile_message(&self, name: &str) -> String {
         let dirs = self.profile_dirs();
         let looked = if dirs.is_empty() {
-            "no profile folders: the scene is not a file and IPGSIM_AGENTS_PATH is unset".to_string()
+            "no profile folders: the scene is not a file and IPGSIM_AGENTS_PATH is unset"
+                .to_string()
         } else {
             format!(
                 "looked in {}",
