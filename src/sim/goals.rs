@@ -1,0 +1,82 @@
+//! Phases 5 and 6 of a step: arrivals at goals, and whether the episode ends.
+
+use super::{
+    AgentMetrics, AgentStatus, EndReason, Event, EventKind, OnCollision, OnGoal, OnPlannerError,
+    SimSettings, World,
+};
+
+/// Records arrivals: an active agent within its goal's tolerance becomes `Reached` or
+/// `Removed` (setting `removed_since_gather`), or under `on_goal: continue` keeps going;
+/// each arrival is recorded once. Returns whether every active agent is at its goal now.
+pub(super) fn check_goals(
+    world: &mut World,
+    on_goal: OnGoal,
+    metrics: &mut [AgentMetrics],
+    events: &mut Vec<Event>,
+    removed_since_gather: &mut bool,
+) -> bool {
+    let step = world.step;
+    let mut all_at_goal = true;
+    for i in 0..world.agents.len() {
+        if world.status[i] != AgentStatus::Active {
+            continue;
+        }
+        let spec = &world.agents[i];
+        let s = &mut world.states[i];
+        if !spec.goal.is_reached(s) {
+            all_at_goal = false;
+            continue;
+        }
+        if metrics[i].reached_step.is_some() {
+            continue; // `on_goal: continue`: back at (or still at) its goal
+        }
+        match on_goal {
+            OnGoal::Stay => {
+                s.v = 0.0;
+                world.status[i] = AgentStatus::Reached;
+            }
+            OnGoal::Remove => {
+                s.v = 0.0;
+                world.status[i] = AgentStatus::Removed;
+                *removed_since_gather = true;
+            }
+            OnGoal::Continue => {}
+        }
+        metrics[i].reached_step = Some(step);
+        events.push(Event {
+            step,
+            kind: EventKind::GoalReached,
+            agents: vec![spec.id],
+            obstacle: None,
+            position: [s.x, s.y],
+            message: None,
+        });
+    }
+    all_at_goal
+}
+
+/// Why the episode ends after this step, if it does, in this order: a contact began
+/// under `on_collision: stop`, a planner failed under `on_planner_error: stop`, no agent
+/// is active (under `on_goal: continue`: every active agent is at its goal), or
+/// `max_steps` were taken.
+pub(super) fn end_of_episode(
+    settings: &SimSettings,
+    world: &World,
+    collided: bool,
+    planner_failed: bool,
+    all_at_goal: bool,
+) -> Option<EndReason> {
+    if collided && settings.on_collision == OnCollision::Stop {
+        Some(EndReason::Collision)
+    } else if planner_failed && settings.on_planner_error == OnPlannerError::Stop {
+        Some(EndReason::PlannerError)
+    } else if !world.status.contains(&AgentStatus::Active)
+        || (settings.on_goal == OnGoal::Continue && all_at_goal)
+    {
+        Some(EndReason::AllDone)
+    } else if world.step >= settings.max_steps {
+        Some(EndReason::MaxSteps)
+    } else {
+        None
+    }
+}
