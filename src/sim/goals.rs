@@ -17,32 +17,36 @@ pub(super) fn check_goals(
 ) -> bool {
     let step = world.step;
     let mut all_at_goal = true;
-    for i in 0..world.agents.len() {
-        if world.status[i] != AgentStatus::Active {
+    let World {
+        agents,
+        states,
+        status,
+        ..
+    } = world;
+    for (((spec, s), status), m) in agents.iter().zip(states).zip(status).zip(metrics) {
+        if *status != AgentStatus::Active {
             continue;
         }
-        let spec = &world.agents[i];
-        let s = &mut world.states[i];
         if !spec.goal.is_reached(s) {
             all_at_goal = false;
             continue;
         }
-        if metrics[i].reached_step.is_some() {
+        if m.reached_step.is_some() {
             continue; // `on_goal: continue`: back at (or still at) its goal
         }
         match on_goal {
             OnGoal::Stay => {
                 s.v = 0.0;
-                world.status[i] = AgentStatus::Reached;
+                *status = AgentStatus::Reached;
             }
             OnGoal::Remove => {
                 s.v = 0.0;
-                world.status[i] = AgentStatus::Removed;
+                *status = AgentStatus::Removed;
                 *removed_since_gather = true;
             }
             OnGoal::Continue => {}
         }
-        metrics[i].reached_step = Some(step);
+        m.reached_step = Some(step);
         events.push(Event {
             step,
             kind: EventKind::GoalReached,

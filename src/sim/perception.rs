@@ -145,7 +145,7 @@ impl<'w> Viewer<'w> {
         if self.per.rear_occlusion && d2 > self.behind_sq && (q - self.p).dot(&self.heading) < 0.0 {
             return false;
         }
-        !(self.check_sight && !self.w.map.line_of_sight(self.p, q))
+        !self.check_sight || self.w.map.line_of_sight(self.p, q)
     }
 
     /// Where a search for the `limit` nearest starts: the distance of the farthest of the
