@@ -174,13 +174,25 @@ pub fn planners(registry: &Registry) -> String {
                     out += "  (no parameters)\n";
                 }
                 for (k, v) in params {
-                    out += &format!("  {k}: {v}\n");
+                    push_parameter(&mut out, k, v);
                 }
             }
             _ => out += "  (has required parameters; see its documentation)\n",
         }
     }
     out
+}
+
+/// One `  name: default` line per parameter, nested ones dotted (`solver.max_iterations`).
+fn push_parameter(out: &mut String, name: &str, value: &serde_json::Value) {
+    match value {
+        serde_json::Value::Object(fields) if !fields.is_empty() => {
+            for (k, v) in fields {
+                push_parameter(out, &format!("{name}.{k}"), v);
+            }
+        }
+        v => *out += &format!("  {name}: {v}\n"),
+    }
 }
 
 /// `ipgsim builtins`: the built-in scenes and agent profiles, each with its description.

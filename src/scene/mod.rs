@@ -82,8 +82,13 @@ impl std::fmt::Display for SceneError {
             write!(f, ": {}", self.path)?;
         }
         write!(f, ": {}", self.message)?;
-        for e in &self.more {
+        // Enough to fix a batch; the rest are in `more`.
+        const SHOWN: usize = 9;
+        for e in self.more.iter().take(SHOWN) {
             write!(f, "\n{e}")?;
+        }
+        if self.more.len() > SHOWN {
+            write!(f, "\n... and {} more errors", self.more.len() - SHOWN)?;
         }
         Ok(())
     }
@@ -847,20 +852,24 @@ impl Resolver<'_> {
                         ),
                     ));
                 }
-                // Agents that stay at (or keep moving on) their goals must fit there together.
+                // Agents that stay at their goals must fit there together: somewhere within
+                // both tolerances the bodies must be apart.
                 let g = (prev.spec.goal.position() - a.spec.goal.position()).norm();
-                if file.on_goal != OnGoal::Remove && g < prev.spec.radius + a.spec.radius {
+                let room = g + prev.spec.goal.tolerance + a.spec.goal.tolerance;
+                if file.on_goal == OnGoal::Stay && room < prev.spec.radius + a.spec.radius {
                     errors.push(self.err(
                         format!("agents[{i}].goal.position"),
                         format!(
-                            "goal is {g:.3} m from the goal of agent {} `{}`, but their bodies need \
-                             {:.3} m: they would collide on arrival (move a goal, or use \
-                             `on_goal: remove` to take agents out at their goals)",
+                            "goal is {g:.3} m from the goal of agent {} `{}`; with both \
+                             tolerances the bodies cannot be {:.3} m apart there: they would \
+                             collide on arrival (move a goal, or use `on_goal: remove` to take \
+                             agents out at their goals)",
                             prev.spec.id,
                             prev.spec.name,
                             prev.spec.radius + a.spec.radius
                         ),
                     ));
+                    break;
                 }
             }
             agents.push(a);

@@ -109,5 +109,24 @@ fn describe(path: &str, raw: &str) -> String {
         let known = crate::registry::Registry::with_current(|r| r.names());
         return format!("planner needs a `type`; known types: {}", known.join(", "));
     }
+    if msg.starts_with("tabs disallowed") {
+        return "a tab in the indentation: YAML indents with spaces only; replace the tab by spaces"
+            .to_string();
+    }
+    if msg.contains("expected mapping") || msg.contains("expected struct") {
+        let field = path.rsplit('.').next().unwrap_or(path);
+        let example = match field {
+            "start" => " (e.g. `start: {position: [x, y]}`, optionally with `heading`, `speed`)",
+            "goal" => " (e.g. `goal: {position: [x, y]}`, optionally with `tolerance`)",
+            "boundary" => " (e.g. `boundary: {min: [x0, y0], max: [x1, y1]}`)",
+            "limits" => " (e.g. `limits: {v_max: 1.2}`)",
+            "perception" => " (e.g. `perception: {range: 10}`)",
+            _ => "",
+        };
+        return format!(
+            "expected a map of fields (`{{key: value, ...}}` or indented `key: value` lines){example}, \
+             found something else ({msg})"
+        );
+    }
     msg.to_string()
 }

@@ -244,7 +244,11 @@ fn eval_writes_summaries_and_rejects_bad_requests() {
         (vec!["--seeds", "5..5"], "holds no seed"),
         (vec!["--seeds", "x"], "not a seed"),
         (vec!["--ablate", "courage"], "unknown strategy"),
-        (vec!["--mix", "nobody"], "no agent profile `nobody`"),
+        (
+            vec!["--mix", "nobody"],
+            "error: --mix: no agent profile `nobody`",
+        ),
+        (vec!["--mix", "ipg,orcaa"], "did you mean `orca`?"),
     ] {
         let mut a = vec!["eval", "hallway_wide", "--out", out.to_str().unwrap()];
         a.extend(args);
@@ -256,4 +260,46 @@ fn eval_writes_summaries_and_rejects_bad_requests() {
     // The earlier results are still there.
     let lines = std::fs::read_to_string(out.join("episodes.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 2);
+}
+
+#[test]
+fn show_prints_a_builtin_to_start_from() {
+    let o = ipgsim(&["show", "t_intersection"]);
+    assert!(o.status.success());
+    let yaml = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(yaml, ipgsim::builtin::scenario("t_intersection").unwrap());
+    let o = ipgsim(&["show", "ipg_cautious"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("planner:"));
+    let o = ipgsim(&["show", "nothing_like_it"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no built-in scene or profile"));
+}
+
+#[test]
+fn builtins_and_planners_describe_themselves() {
+    let o = ipgsim(&["builtins"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for (name, _) in ipgsim::builtin::SCENARIOS
+        .iter()
+        .chain(ipgsim::builtin::PROFILES)
+    {
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("{name} not listed:\n{text}"));
+        assert!(
+            line.split_whitespace().count() > 1,
+            "no description: {line}"
+        );
+    }
+    let o = ipgsim(&["planners"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for param in [
+        "  heading_gain: 2.0",
+        "  neighbours: 3",
+        "  neighbor_dist:",
+        "  when_unset:",
+    ] {
+        assert!(text.contains(param), "`{param}` not in:\n{text}");
+    }
 }

@@ -322,3 +322,119 @@ fn an_infinite_boundary_is_rejected() {
     let e = common::scene(yaml).unwrap_err();
     assert_eq!(e.path, "boundary", "{e}");
 }
+
+/// Two agents on the base map, with `extra` appended to the second agent's entry.
+fn two_agents(goal_b: &str) -> String {
+    format!(
+        "{BASE}  - name: b\n    profile: blind\n    start: {{position: [4, -1]}}\n    goal: {{position: {goal_b}}}\n"
+    )
+}
+
+#[test]
+fn a_heading_in_degrees_is_caught() {
+    let e = err(&BASE.replace(
+        "start: {position: [-4, 0]}",
+        "start: {position: [-4, 0], heading: 180}",
+    ));
+    check(
+        &e,
+        "agents[0].start.heading",
+        8,
+        &["radians", "180 degrees is 3.14159"],
+    );
+    let e = err(&BASE.replace(
+        "goal: {position: [4, 0]}",
+        "goal: {position: [4, 0], heading: -90}",
+    ));
+    check(&e, "agents[0].goal.heading", 9, &["radians"]);
+    // A full turn or less is a heading.
+    common::scene(&BASE.replace(
+        "start: {position: [-4, 0]}",
+        "start: {position: [-4, 0], heading: 6.0}",
+    ))
+    .unwrap();
+}
+
+#[test]
+fn goals_too_close_for_both_bodies_are_caught_unless_agents_leave() {
+    let e = err(&two_agents("[4, 0.1]"));
+    check(
+        &e,
+        "agents[1].goal.position",
+        13,
+        &["0.100 m", "collide on arrival", "on_goal: remove"],
+    );
+    common::scene(&format!("on_goal: remove\n{}", two_agents("[4, 0.1]"))).unwrap();
+    common::scene(&two_agents("[4, 1.0]")).unwrap();
+}
+
+#[test]
+fn a_single_zone_is_caught() {
+    let one = "zones:\n  west: {min: [-5, -2], max: [-2, 2]}\n";
+    let e = err(&format!("{BASE}{one}"));
+    check(&e, "zones", 11, &["one zone", "two different zones"]);
+    common::scene(&format!(
+        "{BASE}{one}  east: {{min: [2, -2], max: [5, 2]}}\n"
+    ))
+    .unwrap();
+}
+
+#[test]
+fn orca_neighbor_dist_beyond_the_perception_range_is_caught() {
+    let orca = BASE.replace(
+        "profile: blind",
+        "profile: blind\n    planner: {type: orca, neighbor_dist: 12}",
+    );
+    let e = err(&orca);
+    assert_eq!(e.path, "agents[0].planner.neighbor_dist", "{e}");
+    assert!(e.message.contains("perception range (10 m)"), "{e}");
+    common::scene(&orca.replace("planner: {", "perception: {range: 12}\n    planner: {")).unwrap();
+}
+
+#[test]
+fn independent_mistakes_are_reported_together() {
+    let yaml = two_agents("[4, 1]")
+        .replace("radius: 0.4}", "radius: -0.4}")
+        .replace(
+            "start: {position: [4, -1]}",
+            "start: {position: [4, -1], heading: 270}",
+        );
+    let e = err(&yaml);
+    // The obstacle stops the agents from being checked against it, so it comes alone.
+    check(&e, "obstacles[0].radius", 4, &["must be > 0"]);
+    assert!(e.more.is_empty(), "{e}");
+    let yaml = yaml.replace("radius: -0.4}", "radius: 0.4}").replace(
+        "profile: blind\n    start: {position: [-4, 0]}",
+        "profile: blind\n    radius: 0\n    start: {position: [-4, 0]}",
+    );
+    let e = err(&yaml);
+    let paths: Vec<&str> = e.all().map(|e| e.path.as_str()).collect();
+    assert_eq!(
+        paths,
+        ["agents[0].radius", "agents[1].start.heading"],
+        "{e}"
+    );
+    // Every one with its own location, one per line.
+    let shown = e.to_string();
+    assert_eq!(shown.lines().count(), 2, "{shown}");
+    assert!(
+        shown.lines().all(|l| l.starts_with("test.yaml:")),
+        "{shown}"
+    );
+}
+
+#[test]
+fn tabs_and_a_list_where_a_map_belongs_say_how_to_fix_them() {
+    let e = err(&BASE.replace("  - name: a\n", "\t- name: a\n"));
+    assert!(e.message.contains("indents with spaces only"), "{e}");
+    let e = err(&BASE.replace("start: {position: [-4, 0]}", "start: [-4, 0]"));
+    assert_eq!(e.path, "agents[0].start", "{e}");
+    assert!(e.message.contains("start: {position: [x, y]}"), "{e}");
+}
+
+#[test]
+fn a_scene_error_debugs_as_its_message() {
+    // `fn main() -> Result<(), SceneError>` prints the Debug form.
+    let e = err(&BASE.replace("radius: 0.4}", "radius: -0.4}"));
+    assert_eq!(format!("{e:?}"), e.to_string());
+}
