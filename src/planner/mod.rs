@@ -187,6 +187,12 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
         let _ = strategy;
         None
     }
+
+    /// The behaviour strategies [`without_strategy`](Self::without_strategy) can switch off
+    /// (for ablations). Default: none.
+    fn strategies(&self) -> &'static [&'static str] {
+        &[]
+    }
 }
 
 /// The planner type names scenes may use: those linked into this binary (built-ins and

@@ -1,0 +1,168 @@
+//! The imagined game of one step: where each player is pulled (its goal, or with route
+//! guidance a stand-in along its route), the players (the ego and its neighbours, the
+//! others with shrunk limits when conservative), d_safe (raised by deadlock resolution,
+//! adapted to speed), and obstacles (the map's, and agents at their goals).
+
+use super::game::{Game, GameAgent, InputBounds, ObstacleShape, ObstacleTerm, Walls};
+use super::planner::IpgPlanner;
+use crate::dynamics::{Limits, State};
+use crate::geometry::{Shape, Vec2};
+use crate::planner::Observation;
+use crate::route::CostToGo;
+
+impl IpgPlanner {
+    /// Where each player (ego first, then `neighbours`) is pulled: its (estimated) goal,
+    /// or with route guidance a stand-in goal along its route.
+    pub(super) fn goals(&mut self, obs: &Observation<'_>, neighbours: &[usize]) -> Vec<Vec2> {
+        let mut players = vec![(obs.ego.state.position(), obs.ego.goal.position())];
+        for &k in neighbours {
+            let o = &obs.others[k];
+            let goal = if self.cfg.aggressive || self.deadlock.yielding.contains_key(&o.id) {
+                o.state.position()
+            } else {
+                o.goal_estimate.position()
+            };
+            players.push((o.state.position(), goal));
+        }
+        if !self.cfg.route_guidance {
+            return players.into_iter().map(|(_, g)| g).collect();
+        }
+        let clearance = self.radius + self.cfg.obstacle_margin;
+        players
+            .into_iter()
+            .map(|(p, g)| {
+                if (p - g).norm() < 0.5
+                    || crate::route::segment_is_clear(obs.map, p, g, self.radius)
+                {
+                    return g;
+                }
+                let field = self
+                    .fields
+                    .entry((g.x.to_bits(), g.y.to_bits()))
+                    .or_insert_with(|| CostToGo::build(obs.map, g, clearance));
+                field.steer(obs.map, p, self.radius)
+            })
+            .collect()
+    }
+
+    /// The game of the ego and `neighbours` (indices into `obs.others`) pulled toward
+    /// `goals` (from [`IpgPlanner::goals`]), and its d_safe.
+    pub(super) fn game(
+        &self,
+        obs: &Observation<'_>,
+        neighbours: &[usize],
+        goals: &[Vec2],
+    ) -> (Game, f64) {
+        let cfg = &self.cfg;
+        let ego = &obs.ego;
+        let qf = cfg.terminal_weights.unwrap_or(cfg.goal_weights);
+        let ego_bounds = bounds(&ego.limits, 1.0);
+        let factor = if cfg.conservative.enabled {
+            cfg.conservative.factor
+        } else {
+            1.0
+        };
+        let goal_state =
+            |s: State, g: Vec2, heading: Option<f64>| [g.x, g.y, heading.unwrap_or(s.theta), 0.0];
+        let mut agents = vec![GameAgent {
+            x0: to4(ego.state),
+            goal: goal_state(ego.state, goals[0], ego.goal.heading),
+            q: cfg.goal_weights,
+            r: cfg.input_weights,
+            qf,
+            bounds: ego_bounds,
+        }];
+        for (n, &k) in neighbours.iter().enumerate() {
+            let o = &obs.others[k];
+            agents.push(GameAgent {
+                x0: to4(o.state),
+                goal: goal_state(o.state, goals[n + 1], o.goal_estimate.heading),
+                q: cfg.goal_weights,
+                r: cfg.input_weights,
+                qf,
+                // Others are imagined with the ego's limits, shrunk when conservative.
+                bounds: bounds(&ego.limits, factor),
+            });
+        }
+        // Safety distance: the ego's, raised by deadlock resolution, adapted to speed.
+        let mut d_safe = cfg.safety_distance;
+        if self.deadlock.raised(obs.step) {
+            d_safe += cfg.deadlock.raise;
+        }
+        if cfg.adaptive_safety.enabled && !neighbours.is_empty() {
+            let slowest = agents
+                .iter()
+                .map(|a| a.x0[3].abs())
+                .fold(f64::INFINITY, f64::min);
+            let r_max = neighbours
+                .iter()
+                .map(|&k| obs.others[k].radius)
+                .fold(0.0f64, f64::max);
+            // The default floor scales with the agent's own d_safe, so that agents that
+            // differ in caution still differ when traffic is slow.
+            let floor = cfg
+                .adaptive_safety
+                .min_distance
+                .unwrap_or((0.75 * d_safe).max(self.radius + r_max + 0.2))
+                .min(d_safe);
+            let s = (slowest / cfg.adaptive_safety.full_speed).clamp(0.0, 1.0);
+            d_safe = floor + (d_safe - floor) * s;
+        }
+        let clearance = self.radius + cfg.obstacle_margin;
+        let mut obstacles: Vec<ObstacleTerm> = obs
+            .map
+            .obstacles
+            .iter()
+            .map(|o| ObstacleTerm {
+                shape: ObstacleShape::from_shape(o.shape()),
+                weight: cfg.obstacle_weight,
+                clearance,
+            })
+            .collect();
+        // Agents that will not move again are obstacles, not players.
+        for o in obs.others.iter().filter(|o| o.is_static) {
+            obstacles.push(ObstacleTerm {
+                shape: ObstacleShape::from_shape(&Shape::Circle {
+                    center: [o.state.x, o.state.y],
+                    radius: o.radius,
+                }),
+                weight: cfg.obstacle_weight,
+                clearance,
+            });
+        }
+        let b = obs.map.boundary;
+        let game = Game {
+            dt: cfg.plan_dt.unwrap_or(obs.dt),
+            agents,
+            pair_weight: cfg.safety_weight,
+            safety_distance: d_safe,
+            reverse_weight: cfg.reverse_weight,
+            obstacles,
+            walls: Some(Walls {
+                x_min: Some(b.min[0]),
+                x_max: Some(b.max[0]),
+                y_min: Some(b.min[1]),
+                y_max: Some(b.max[1]),
+                weight: cfg.obstacle_weight,
+                clearance,
+            }),
+            bounds_weight: cfg.bounds_weight,
+        };
+        (game, d_safe)
+    }
+}
+
+/// A state as the game's `[px, py, theta, v]`.
+fn to4(s: State) -> [f64; 4] {
+    [s.x, s.y, s.theta, s.v]
+}
+
+/// The game's soft bounds from `l`, with `a_max` and `w_max` scaled by `factor`.
+fn bounds(l: &Limits, factor: f64) -> InputBounds {
+    InputBounds {
+        a_max: l.a_max * factor,
+        w_max: l.w_max * factor,
+        v_max: l.v_max,
+        v_min: Some(l.v_min),
+    }
+}
