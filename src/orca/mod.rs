@@ -284,12 +284,12 @@ impl PlannerConfig for OrcaConfig {
             Dynamics::Holonomic => None,
             Dynamics::Unicycle => {
                 // The single-agent trajectory optimisation: the ipg planner alone.
-                let cfg: crate::ipg::IpgConfig = serde_json::from_value(serde_json::json!({
-                    "neighbours": 0,
-                    "track_when_alone": false,
-                    "multiple_solutions": {"enabled": false},
-                }))
-                .map_err(|e| ConfigError::new("reference", e.to_string()))?;
+                let mut cfg = crate::ipg::IpgConfig {
+                    neighbours: 0,
+                    track_when_alone: false,
+                    ..Default::default()
+                };
+                cfg.multiple_solutions.enabled = false;
                 Some(cfg.build(ctx)?)
             }
         };
