@@ -90,16 +90,22 @@ struct Bounds {
 /// What the independent implementation reached on this game.
 #[derive(Debug, Clone, Copy, Deserialize)]
 pub struct ReferenceResult {
+    /// The horizon it was solved with (steps).
     pub horizon: usize,
+    /// The total cost it reached.
     pub cost: f64,
+    /// The iterations it took.
     pub iterations: usize,
 }
 
 /// A game read from a reference file, with its default horizon.
 #[derive(Debug, Clone)]
 pub struct ReferenceGame {
+    /// The game.
     pub game: Game,
+    /// The file's horizon (steps).
     pub horizon: usize,
+    /// The reference implementation's result, when the file has one.
     pub result: Option<ReferenceResult>,
 }
 

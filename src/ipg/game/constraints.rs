@@ -11,8 +11,11 @@ use crate::geometry::Vec2;
 /// from every obstacle (centre to surface).
 #[derive(Debug, Clone, Copy)]
 pub struct GameConstraints<'a> {
+    /// The game whose players are constrained.
     pub game: &'a Game,
+    /// Smallest centre distance of every pair (m).
     pub pair_distance: f64,
+    /// Smallest distance of every agent's centre from every obstacle's surface (m).
     pub obstacle_distance: f64,
 }
 

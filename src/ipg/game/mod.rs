@@ -47,8 +47,11 @@ pub struct GameAgent {
 /// Soft limits penalised as `W * max(0, |a| - a_max)^2` etc.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputBounds {
+    /// Largest `|a|` without penalty (m/s^2).
     pub a_max: f64,
+    /// Largest `|w|` without penalty (rad/s).
     pub w_max: f64,
+    /// Largest speed `v` without penalty (m/s).
     pub v_max: f64,
     /// Penalise `v < v_min` too (`None`: no lower speed bound).
     pub v_min: Option<f64>,
@@ -59,6 +62,7 @@ pub struct InputBounds {
 pub struct Game {
     /// Sampling time (s).
     pub dt: f64,
+    /// The players; agent 0 is the ego.
     pub agents: Vec<GameAgent>,
     /// Pair safety weight D.
     pub pair_weight: f64,
@@ -66,7 +70,9 @@ pub struct Game {
     pub safety_distance: f64,
     /// Reverse-driving weight B.
     pub reverse_weight: f64,
+    /// Penalised obstacles (every agent is kept clear of each).
     pub obstacles: Vec<ObstacleTerm>,
+    /// Penalised straight walls, if any.
     pub walls: Option<Walls>,
     /// Weight W of the soft input and speed bounds.
     pub bounds_weight: f64,
@@ -79,15 +85,20 @@ pub struct CostTerms {
     pub ego_goal: f64,
     /// Goal cost of all agents.
     pub goal: f64,
+    /// Input cost of all agents.
     pub input: f64,
     /// Pair safety (D_term).
     pub safety: f64,
+    /// Reverse driving.
     pub reverse: f64,
+    /// Obstacle and wall penalties.
     pub obstacles: f64,
+    /// Soft input and speed bounds.
     pub bounds: f64,
 }
 
 impl Game {
+    /// The number of players.
     pub fn n(&self) -> usize {
         self.agents.len()
     }

@@ -7,20 +7,29 @@ use crate::geometry::{Shape, Vec2};
 /// An obstacle as the game's cost sees it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ObstacleShape {
+    /// A disc.
     Circle {
+        /// Its centre (m).
         center: Vec2,
+        /// Its radius (m).
         radius: f64,
     },
     /// A box with half extents, rotated by the angle whose cos/sin are given.
     Box {
+        /// Its centre (m).
         center: Vec2,
+        /// Half its size along its own axes (m).
         half: Vec2,
+        /// Cosine of its rotation.
         cos: f64,
+        /// Sine of its rotation.
         sin: f64,
     },
     /// A convex polygon, vertices counter-clockwise with outward edge normals.
     Polygon {
+        /// The vertices, counter-clockwise (m).
         vertices: Vec<Vec2>,
+        /// The unit outward normal of the edge from vertex `k` to vertex `k + 1`.
         normals: Vec<Vec2>,
     },
 }
@@ -241,7 +250,9 @@ pub(super) fn sign(x: f64) -> f64 {
 /// A penalised obstacle: `weight * (sd - clearance)^2` when `sd < clearance`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObstacleTerm {
+    /// The obstacle.
     pub shape: ObstacleShape,
+    /// Penalty weight.
     pub weight: f64,
     /// Distance from the agent's centre below which the penalty starts (m).
     pub clearance: f64,
@@ -250,11 +261,21 @@ pub struct ObstacleTerm {
 /// Straight walls: `weight * max(0, (y_min + clearance) - py)^2` and the like.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Walls {
+    /// A wall at `x = x_min` (m), the agents penalised unless `px >= x_min + clearance`;
+    /// `None`: no such wall.
     pub x_min: Option<f64>,
+    /// A wall at `x = x_max` (m), the agents penalised unless `px <= x_max - clearance`;
+    /// `None`: no such wall.
     pub x_max: Option<f64>,
+    /// A wall at `y = y_min` (m), the agents penalised unless `py >= y_min + clearance`;
+    /// `None`: no such wall.
     pub y_min: Option<f64>,
+    /// A wall at `y = y_max` (m), the agents penalised unless `py <= y_max - clearance`;
+    /// `None`: no such wall.
     pub y_max: Option<f64>,
+    /// Penalty weight.
     pub weight: f64,
+    /// Distance from the agent's centre to a wall below which the penalty starts (m).
     pub clearance: f64,
 }
 
