@@ -189,6 +189,12 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
         let _ = strategy;
         None
     }
+
+    /// The behaviour strategies [`without_strategy`](Self::without_strategy) can switch off
+    /// (for ablations). Default: none.
+    fn strategies(&self) -> &'static [&'static str] {
+        &[]
+    }
 }
 
 /// The planner type names linked into this program (built-ins and types an embedding crate
