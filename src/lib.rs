@@ -41,6 +41,7 @@ pub mod route;
 pub mod scene;
 pub mod sim;
 pub mod spatial;
+pub mod steering;
 
 pub use agent::{AgentId, AgentSpec, Goal, Perception};
 pub use dynamics::{Control, Dynamics, Limits, State};

@@ -30,7 +30,7 @@ pub struct SampleSpec {
     /// How many agents to sample. Default: as many as the scene has.
     pub agents: Option<usize>,
     /// Strategies switched off in every planner that has them (see
-    /// [`crate::ipg::STRATEGIES`]).
+    /// the registry's [`crate::registry::Registry::strategies`]).
     pub ablate: Vec<String>,
 }
 
@@ -89,16 +89,16 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
     if n == 0 {
         return Err(bad(scene, "--agents", "must be at least 1".into()));
     }
-    for s in &spec.ablate {
-        if !crate::ipg::STRATEGIES.contains(&s.as_str()) {
-            return Err(bad(
-                scene,
-                "--ablate",
-                format!(
-                    "unknown strategy `{s}`; allowed: {}",
-                    crate::ipg::STRATEGIES.join(", ")
-                ),
-            ));
+    if !spec.ablate.is_empty() {
+        let known = scene.registry.strategies();
+        for s in &spec.ablate {
+            if !known.contains(&s.as_str()) {
+                return Err(bad(
+                    scene,
+                    "--ablate",
+                    format!("unknown strategy `{s}`; allowed: {}", known.join(", ")),
+                ));
+            }
         }
     }
     for p in &spec.mix {

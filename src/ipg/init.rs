@@ -121,8 +121,8 @@ fn goal_directed(game: &Game, limits: &Limits, t_len: usize) -> Vec<f64> {
         let d = goal - s.position();
         let heading = d.y.atan2(d.x);
         let err = crate::geometry::wrap_angle(heading - s.theta);
-        let v = crate::planner::approach_speed(limits.v_max, d.norm(), err, limits.a_max);
-        let (a, w) = crate::planner::track(&s, heading, v, 3.0, limits, game.dt);
+        let v = crate::steering::approach_speed(limits.v_max, d.norm(), err, limits.a_max);
+        let (a, w) = crate::steering::track(&s, heading, v, 3.0, limits, game.dt);
         u[t * 2 * n] = a;
         u[t * 2 * n + 1] = w;
         s = Model::Unicycle

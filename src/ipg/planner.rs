@@ -194,10 +194,10 @@ impl IpgPlanner {
             let err = crate::geometry::wrap_angle(h - s.theta);
             (
                 h,
-                crate::planner::approach_speed(ego.limits.v_max, dist, err, ego.limits.a_max),
+                crate::steering::approach_speed(ego.limits.v_max, dist, err, ego.limits.a_max),
             )
         };
-        let (a, w) = crate::planner::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
+        let (a, w) = crate::steering::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
         self.previous.clear();
         let mut plan = Plan::control(Control::Unicycle { a, w }).with_status("arrival");
         plan.diagnostics = vec![("distance_to_goal".into(), dist)];

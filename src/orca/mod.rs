@@ -20,9 +20,10 @@ use serde::{Deserialize, Serialize};
 use crate::dynamics::{Control, Dynamics};
 use crate::geometry::{Vec2, wrap_angle};
 use crate::planner::{
-    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError, track,
+    BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig, PlannerError,
 };
 use crate::route::plan_route;
+use crate::steering::track;
 pub use lines::{Body, Horizons, Line, Obstacles};
 pub use socp::{Disc, SolverCache};
 

@@ -10,6 +10,7 @@ use super::{BuildContext, ConfigError, Observation, Plan, Planner, PlannerConfig
 use crate::dynamics::{Control, Dynamics};
 use crate::geometry::{Vec2, wrap_angle};
 use crate::route::plan_route;
+use crate::steering::track;
 use serde::{Deserialize, Serialize};
 
 /// Scene-file parameters of a `blind` planner.
@@ -82,30 +83,6 @@ impl PlannerConfig for BlindConfig {
             next: 0,
         }))
     }
-}
-
-/// Unicycle tracking law: turn toward `heading` with gain `heading_gain` (1/s) and
-/// reach speed `v_des`, within the limits. Returns `(a, w)`.
-pub(crate) fn track(
-    s: &crate::dynamics::State,
-    heading: f64,
-    v_des: f64,
-    heading_gain: f64,
-    l: &crate::dynamics::Limits,
-    dt: f64,
-) -> (f64, f64) {
-    let err = wrap_angle(heading - s.theta);
-    (
-        ((v_des - s.v) / dt).clamp(-l.a_max, l.a_max),
-        (heading_gain * err).clamp(-l.w_max, l.w_max),
-    )
-}
-
-/// Speed for heading to a point `dist` metres away along a path of `remaining` metres:
-/// at most `speed`, slow enough to stop at the end with 80% of `a_max`, and only when
-/// roughly facing it (`heading_error`).
-pub(crate) fn approach_speed(speed: f64, remaining: f64, heading_error: f64, a_max: f64) -> f64 {
-    speed.min((2.0 * 0.8 * a_max * remaining).sqrt()) * heading_error.cos().max(0.0).powi(3)
 }
 
 /// The `blind` planner.

@@ -9,7 +9,6 @@ mod blind;
 mod external;
 
 pub use blind::{Blind, BlindConfig};
-pub(crate) use blind::{approach_speed, track};
 pub use external::{External, ExternalConfig, WhenUnset};
 
 use crate::agent::{AgentId, Goal, Perception};
@@ -184,7 +183,7 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
 
     /// This configuration with the behaviour strategy `strategy` switched off (for
     /// ablations, `ipgsim eval --ablate`), or `None` when the planner has no such strategy.
-    /// The `ipg` planner's strategies are [`crate::ipg::STRATEGIES`].
+    /// (The `ipg` planner has several; see [`PlannerConfig::strategies`].)
     fn without_strategy(&self, strategy: &str) -> Option<Arc<dyn PlannerConfig>> {
         let _ = strategy;
         None
