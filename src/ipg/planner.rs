@@ -334,12 +334,15 @@ impl IpgPlanner {
             ),
         ];
         // e.g. "converged,from=warm" or "max_iterations,infeasible,from=left".
-        plan.status = Some(format!(
-            "{}{},from={}",
-            report.status.name(),
-            if o.feasible { "" } else { ",infeasible" },
-            o.from
-        ));
+        plan.status = Some(
+            format!(
+                "{}{},from={}",
+                report.status.name(),
+                if o.feasible { "" } else { ",infeasible" },
+                o.from
+            )
+            .into(),
+        );
         plan
     }
 

@@ -498,15 +498,10 @@ impl Planner for Orca {
         plan.control = control;
         plan.trajectory.clear();
         plan.predictions.clear();
-        let status = plan.status.get_or_insert_with(String::new);
-        status.clear();
-        match &why {
-            Some(w) if how == Selection::Failed => {
-                status.push_str("failed: ");
-                status.push_str(w);
-            }
-            _ => status.push_str(how.name()),
-        }
+        plan.status = Some(match &why {
+            Some(w) if how == Selection::Failed => format!("failed: {w}").into(),
+            _ => how.name().into(),
+        });
         let diagnostics = [
             ("lines", self.lines.len() as f64),
             ("obstacle_lines", n_obst as f64),
@@ -526,8 +521,7 @@ impl Planner for Orca {
             }
         } else {
             plan.diagnostics.clear();
-            plan.diagnostics
-                .extend(diagnostics.iter().map(|&(n, value)| (n.to_string(), value)));
+            plan.diagnostics.extend(diagnostics);
         }
         Ok(plan)
     }

@@ -15,6 +15,7 @@ use crate::agent::{AgentId, Goal, Perception};
 use crate::dynamics::{Control, Dynamics, Limits, State};
 use crate::geometry::Vec2;
 use crate::map::Map;
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// The ego agent as it knows itself.
@@ -76,10 +77,12 @@ pub struct Plan {
     pub trajectory: Vec<State>,
     /// Trajectories the planner predicted for others (may be empty).
     pub predictions: Vec<Prediction>,
-    /// Named numbers for diagnosis: cost terms, iterations, ...
-    pub diagnostics: Vec<(String, f64)>,
-    /// A solver status word, e.g. `converged`, `max_iterations`.
-    pub status: Option<String>,
+    /// Named numbers for diagnosis: cost terms, iterations, ... (static names: no
+    /// allocation per name and step).
+    pub diagnostics: Vec<(&'static str, f64)>,
+    /// A solver status word, e.g. `converged`, `max_iterations` (borrowed when it is a fixed
+    /// word, owned when composed).
+    pub status: Option<Cow<'static, str>>,
 }
 
 impl Plan {
@@ -93,7 +96,8 @@ impl Plan {
             status: None,
         }
     }
-    pub fn with_status(mut self, status: impl Into<String>) -> Self {
+    /// This plan with a status word.
+    pub fn with_status(mut self, status: impl Into<Cow<'static, str>>) -> Self {
         self.status = Some(status.into());
         self
     }
@@ -101,7 +105,7 @@ impl Plan {
     pub fn diagnostic(&self, name: &str) -> Option<f64> {
         self.diagnostics
             .iter()
-            .find(|(n, _)| n == name)
+            .find(|(n, _)| *n == name)
             .map(|(_, v)| *v)
     }
 }

@@ -15,7 +15,6 @@
 //! Thread safety: one plugin handle belongs to one agent; the simulation may call it from
 //! any worker thread, never from two at once.
 
-pub(crate) mod de;
 mod native;
 
 use std::path::{Path, PathBuf};

@@ -5,10 +5,12 @@ mod common;
 
 mod cli;
 mod determinism;
+mod documentation;
 mod evaluation;
 mod hard_constraints;
 mod ipg_behaviour;
 mod ipg_parameters;
+mod layers;
 mod orca;
 mod outputs;
 mod paper_tables;

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use serde::de::value::{MapAccessDeserializer, StrDeserializer, StringDeserializer};
 use serde::de::{self, DeserializeSeed, Deserializer, IntoDeserializer, MapAccess, Visitor};
 
-use super::{PluginConfig, PluginType};
 use crate::planner::PlannerConfig;
+use crate::plugin::{PluginConfig, PluginType};
 use crate::registry::Registry;
 
 /// `deserialize_with` for a planner field.

@@ -1,0 +1,257 @@
+//! The scene file format as written: [`SceneFile`] and its entries (obstacles, agents,
+//! starts, goals, limit and perception patches), with their defaults.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::{SceneError, yaml};
+use crate::agent::Perception;
+use crate::dynamics::{Dynamics, Limits};
+use crate::geometry::{Aabb, Shape};
+use crate::planner::PlannerConfig;
+use crate::sim::{OnCollision, OnGoal, OnPlannerError};
+
+fn default_dt() -> f64 {
+    0.1
+}
+fn default_max_steps() -> u64 {
+    400
+}
+
+/// A scene file as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Step length (s). Default 0.1.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Episode length limit (steps). Default 400.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+    /// Seed of all randomness in the episode. Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub on_collision: OnCollision,
+    #[serde(default)]
+    pub on_goal: OnGoal,
+    #[serde(default)]
+    pub on_planner_error: OnPlannerError,
+    /// Default senses of every agent (profiles and agents may change single fields).
+    #[serde(default)]
+    pub perception: Perception,
+    pub boundary: Aabb,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleEntry>,
+    /// Named start/goal regions for random configurations.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub zones: BTreeMap<String, Aabb>,
+    /// Plugin libraries to load before the agents are read (paths relative to the file).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plugins: Vec<String>,
+    pub agents: Vec<AgentEntry>,
+}
+
+impl SceneFile {
+    /// The file as YAML (what `ipgsim sample` writes); reading it back gives the same scene.
+    pub fn to_yaml(&self) -> Result<String, SceneError> {
+        yaml::to_string(self).map_err(|message| SceneError {
+            file: self.name.clone(),
+            line: None,
+            column: None,
+            path: String::new(),
+            message: format!("cannot write the scene as YAML: {message}"),
+            more: Vec::new(),
+        })
+    }
+}
+
+/// An obstacle as written: a shape with an optional name.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObstacleEntry {
+    Circle {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        center: [f64; 2],
+        radius: f64,
+    },
+    Rectangle {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        center: [f64; 2],
+        size: [f64; 2],
+        #[serde(default)]
+        angle: f64,
+    },
+    Polygon {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        vertices: Vec<[f64; 2]>,
+    },
+}
+
+impl ObstacleEntry {
+    pub fn split(&self) -> (Option<String>, Shape) {
+        match self.clone() {
+            ObstacleEntry::Circle {
+                name,
+                center,
+                radius,
+            } => (name, Shape::Circle { center, radius }),
+            ObstacleEntry::Rectangle {
+                name,
+                center,
+                size,
+                angle,
+            } => (
+                name,
+                Shape::Rectangle {
+                    center,
+                    size,
+                    angle,
+                },
+            ),
+            ObstacleEntry::Polygon { name, vertices } => (name, Shape::Polygon { vertices }),
+        }
+    }
+}
+
+/// Limits as written: any subset; the rest comes from the profile or the defaults.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsPatch {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_min: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v_max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_max: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub w_max: Option<f64>,
+}
+
+impl LimitsPatch {
+    pub(super) fn apply(&self, l: &mut Limits) {
+        if let Some(v) = self.v_min {
+            l.v_min = v;
+        }
+        if let Some(v) = self.v_max {
+            l.v_max = v;
+        }
+        if let Some(v) = self.a_max {
+            l.a_max = v;
+        }
+        if let Some(v) = self.w_max {
+            l.w_max = v;
+        }
+    }
+}
+
+/// Perception as written in a profile or agent: any subset of the fields.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerceptionPatch {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line_of_sight: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rear_occlusion: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub behind_radius: Option<f64>,
+}
+
+impl PerceptionPatch {
+    pub(super) fn apply(&self, p: &mut Perception) {
+        if let Some(v) = self.range {
+            p.range = v;
+        }
+        if let Some(v) = self.line_of_sight {
+            p.line_of_sight = v;
+        }
+        if let Some(v) = self.rear_occlusion {
+            p.rear_occlusion = v;
+        }
+        if let Some(v) = self.behind_radius {
+            p.behind_radius = v;
+        }
+    }
+}
+
+/// Start state as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartEntry {
+    /// `[x, y]` (m).
+    pub position: [f64; 2],
+    /// Heading (rad). Default: facing the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// Initial signed speed along the heading (m/s). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    /// Initial velocity `[vx, vy]` (m/s), instead of heading and speed (holonomic agents).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 2]>,
+}
+
+/// Goal as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalEntry {
+    /// `[x, y]` (m).
+    pub position: [f64; 2],
+    /// Goal heading (rad); omit to accept any heading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<f64>,
+    /// Distance tolerance (m). Default: the profile's `goal_tolerance`, else 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// Heading tolerance (rad). Default 0.2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_tolerance: Option<f64>,
+}
+
+/// An agent as written in a scene.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentEntry {
+    /// Display name. Default `agent<index>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// An agent profile: a name from `agents/` or a path to a YAML file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    /// An inline planner; replaces the profile's.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::scene::planner_field::planner_opt"
+    )]
+    pub planner: Option<Arc<dyn PlannerConfig>>,
+    /// Body radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dynamics: Option<Dynamics>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<LimitsPatch>,
+    /// Changes single fields of the scene's default perception.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub perception: Option<PerceptionPatch>,
+    pub start: StartEntry,
+    pub goal: GoalEntry,
+}
+
+pub(super) fn default_radius() -> f64 {
+    0.35
+}
+pub(super) fn default_goal_tolerance() -> f64 {
+    0.2
+}

@@ -1,0 +1,429 @@
+//! Resolution: a parsed [`SceneFile`] checked for meaning (sizes, limits, overlaps,
+//! bounds; profiles merged field by field: defaults < profile < agent entry) and turned
+//! into a [`Scene`]. Errors are located through the file's span tree.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use super::file::{default_goal_tolerance, default_radius};
+use super::{AgentEntry, Profile, Scene, SceneAgent, SceneError, SceneFile, SpanTree};
+use crate::agent::{AgentId, AgentSpec, Goal, Perception};
+use crate::dynamics::{Dynamics, Limits, State};
+use crate::geometry::Vec2;
+use crate::map::{Map, Obstacle};
+use crate::registry::Registry;
+use crate::sim::{OnGoal, SimSettings};
+
+pub(super) struct Resolver<'a> {
+    pub(super) origin: &'a str,
+    pub(super) spans: &'a SpanTree,
+    pub(super) dir: Option<&'a Path>,
+    /// Loaded profiles: (profile, its file, its span tree).
+    pub(super) profiles: BTreeMap<String, (Profile, String, SpanTree)>,
+}
+
+impl Resolver<'_> {
+    pub(super) fn err(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
+        let path = path.into();
+        let (line, column) = self
+            .spans
+            .locate(&path)
+            .map(|(l, c)| (Some(l), Some(c)))
+            .unwrap_or((None, None));
+        SceneError {
+            file: self.origin.to_string(),
+            line,
+            column,
+            path,
+            message: message.into(),
+            more: Vec::new(),
+        }
+    }
+
+    pub(super) fn positive(&self, path: &str, v: f64) -> Result<(), SceneError> {
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(path, format!("must be > 0 (got {v})")))
+        }
+    }
+
+    pub(super) fn resolve(
+        mut self,
+        file: SceneFile,
+        registry: &Registry,
+    ) -> Result<Scene, SceneError> {
+        // The name becomes the default output folder: one plain path component.
+        let n = &file.name;
+        if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\', '\0']) {
+            return Err(self.err(
+                "name",
+                format!("`{n}` must be a non-empty name without path separators"),
+            ));
+        }
+        self.positive("dt", file.dt)?;
+        if file.max_steps == 0 {
+            return Err(self.err("max_steps", "must be at least 1"));
+        }
+        let b = file.boundary;
+        if !(b.min[0] < b.max[0]
+            && b.min[1] < b.max[1]
+            && b.width().is_finite()
+            && b.height().is_finite())
+        {
+            return Err(self.err(
+                "boundary",
+                format!(
+                    "min {:?} must be below max {:?} in both x and y",
+                    b.min, b.max
+                ),
+            ));
+        }
+        self.check_perception("perception", &file.perception)?;
+        // From here on, mistakes in different obstacles, zones and agents are independent:
+        // all of them are reported at once.
+        let mut errors = Vec::new();
+        let mut obstacles = Vec::new();
+        for (k, entry) in file.obstacles.iter().enumerate() {
+            let (name, shape) = entry.split();
+            match Obstacle::new(name, shape) {
+                Ok(o) => obstacles.push(o),
+                Err(e) => {
+                    let field = match e {
+                        crate::geometry::ShapeError::NonPositive { field, .. } => field,
+                        _ => "vertices",
+                    };
+                    errors.push(self.err(format!("obstacles[{k}].{field}"), e.to_string()));
+                }
+            }
+        }
+        for (name, z) in &file.zones {
+            let p = format!("zones.{name}");
+            if !(z.min[0] < z.max[0] && z.min[1] < z.max[1]) {
+                errors.push(self.err(&p, "min must be below max in both x and y"));
+            } else if !(b.contains(Vec2::new(z.min[0], z.min[1]))
+                && b.contains(Vec2::new(z.max[0], z.max[1])))
+            {
+                errors.push(self.err(&p, "zone must lie inside the boundary"));
+            }
+        }
+        if file.zones.len() == 1 {
+            errors.push(self.err(
+                "zones",
+                "one zone is of no use: random configurations (`ipgsim sample`, `ipgsim eval`) put \
+                 each agent's start and goal in two different zones; add a second zone or remove `zones`",
+            ));
+        }
+        if obstacles.len() < file.obstacles.len()
+            && let Some(e) = SceneError::collect(std::mem::take(&mut errors))
+        {
+            // The agents are checked against the obstacles: without all of them, stop here.
+            return Err(e);
+        }
+        let map = Arc::new(Map::new(b, obstacles));
+        if file.agents.is_empty() {
+            errors.push(self.err("agents", "a scene needs at least one agent"));
+        }
+        let mut agents: Vec<SceneAgent> = Vec::new();
+        for (i, entry) in file.agents.iter().enumerate() {
+            let a = match self.agent(i, entry, &file, &map) {
+                Ok(a) => a,
+                Err(e) => {
+                    errors.push(e);
+                    continue;
+                }
+            };
+            if let Some(prev) = agents.iter().find(|p| p.spec.name == a.spec.name) {
+                errors.push(self.err(
+                    format!("agents[{i}].name"),
+                    format!(
+                        "name `{}` is already used by agent {}",
+                        a.spec.name, prev.spec.id
+                    ),
+                ));
+            }
+            for prev in &agents {
+                let d = (prev.start.position() - a.start.position()).norm();
+                if d < prev.spec.radius + a.spec.radius {
+                    errors.push(self.err(
+                        format!("agents[{i}].start.position"),
+                        format!(
+                            "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m)",
+                            prev.spec.id,
+                            prev.spec.name,
+                            prev.spec.radius + a.spec.radius
+                        ),
+                    ));
+                }
+                // Agents that stay at their goals must fit there together: somewhere within
+                // both tolerances the bodies must be apart.
+                let g = (prev.spec.goal.position() - a.spec.goal.position()).norm();
+                let room = g + prev.spec.goal.tolerance + a.spec.goal.tolerance;
+                if file.on_goal == OnGoal::Stay && room < prev.spec.radius + a.spec.radius {
+                    errors.push(self.err(
+                        format!("agents[{i}].goal.position"),
+                        format!(
+                            "goal is {g:.3} m from the goal of agent {} `{}`; with both \
+                             tolerances the bodies cannot be {:.3} m apart there: they would \
+                             collide on arrival (move a goal, or use `on_goal: remove` to take \
+                             agents out at their goals)",
+                            prev.spec.id,
+                            prev.spec.name,
+                            prev.spec.radius + a.spec.radius
+                        ),
+                    ));
+                    break;
+                }
+            }
+            agents.push(a);
+        }
+        if let Some(e) = SceneError::collect(errors) {
+            return Err(e);
+        }
+        let scene = Scene {
+            name: file.name.clone(),
+            description: file.description.clone(),
+            source: self.origin.to_string(),
+            settings: SimSettings {
+                dt: file.dt,
+                max_steps: file.max_steps,
+                on_collision: file.on_collision,
+                on_goal: file.on_goal,
+                on_planner_error: file.on_planner_error,
+            },
+            seed: file.seed,
+            map,
+            zones: file.zones.clone(),
+            agents,
+            file,
+            dir: self.dir.map(Path::to_path_buf),
+            registry: registry.clone(),
+        };
+        // Building the planners checks their parameters.
+        scene.build_planners().map_err(|e| {
+            let i: usize = e
+                .path
+                .strip_prefix("agents[")
+                .and_then(|r| r.split(']').next())
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
+            let field = e.path.split(".planner.").nth(1).unwrap_or("").to_string();
+            let in_profile = match field.as_str() {
+                "" => "planner".to_string(),
+                f => format!("planner.{f}"),
+            };
+            match scene.agents.get(i).and_then(|a| {
+                scene.file.agents[i]
+                    .planner
+                    .is_none()
+                    .then_some(a.profile.as_ref())
+                    .flatten()
+            }) {
+                // The planner came from a profile: point at the profile.
+                Some(profile) => {
+                    let (_, src, spans) = &self.profiles[profile];
+                    let path = in_profile;
+                    let loc = spans.locate(&path);
+                    SceneError {
+                        file: src.clone(),
+                        line: loc.map(|l| l.0),
+                        column: loc.map(|l| l.1),
+                        path,
+                        message: format!("{} (used by agents[{i}])", e.message),
+                        more: Vec::new(),
+                    }
+                }
+                None => self.err(e.path.clone(), e.message),
+            }
+        })?;
+        Ok(scene)
+    }
+
+    pub(super) fn check_perception(&self, path: &str, p: &Perception) -> Result<(), SceneError> {
+        self.positive(&format!("{path}.range"), p.range)?;
+        if !(p.behind_radius >= 0.0) {
+            return Err(self.err(
+                format!("{path}.behind_radius"),
+                format!("must be >= 0 (got {})", p.behind_radius),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(super) fn agent(
+        &mut self,
+        i: usize,
+        e: &AgentEntry,
+        file: &SceneFile,
+        map: &Map,
+    ) -> Result<SceneAgent, SceneError> {
+        let at = |f: &str| format!("agents[{i}].{f}");
+        let profile = match &e.profile {
+            Some(name) => Some(self.profile(&at("profile"), name)?),
+            None => None,
+        };
+        let planner = match (&e.planner, &profile) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => p.planner.clone(),
+            (None, None) => {
+                return Err(self.err(
+                    format!("agents[{i}]"),
+                    format!(
+                        "needs a `profile` or a `planner`; known planner types: {}",
+                        crate::registry::Registry::with_current(|r| r.names()).join(", ")
+                    ),
+                ));
+            }
+        };
+        let radius = e
+            .radius
+            .or(profile.as_ref().map(|p| p.radius))
+            .unwrap_or_else(default_radius);
+        self.positive(&at("radius"), radius)?;
+        let dynamics = e
+            .dynamics
+            .or(profile.as_ref().map(|p| p.dynamics))
+            .unwrap_or_default();
+        let mut limits = Limits::default();
+        if let Some(p) = &profile {
+            p.limits.apply(&mut limits);
+        }
+        if let Some(l) = &e.limits {
+            l.apply(&mut limits);
+        }
+        if let Err((field, err)) = limits.validate() {
+            let path = if e.limits.is_some() {
+                at(&format!("limits.{field}"))
+            } else {
+                at("profile")
+            };
+            return Err(self.err(path, err.to_string()));
+        }
+        // Layered field by field: scene defaults < profile < agent entry.
+        let mut perception = file.perception;
+        for patch in [profile.as_ref().and_then(|p| p.perception), e.perception]
+            .into_iter()
+            .flatten()
+        {
+            patch.apply(&mut perception);
+        }
+        self.check_perception(&at("perception"), &perception)?;
+
+        let g = &e.goal;
+        let tolerance = g
+            .tolerance
+            .or(profile.as_ref().map(|p| p.goal_tolerance))
+            .unwrap_or_else(default_goal_tolerance);
+        self.positive(&at("goal.tolerance"), tolerance)?;
+        let heading_tolerance = g.heading_tolerance.unwrap_or(0.2);
+        self.positive(&at("goal.heading_tolerance"), heading_tolerance)?;
+        let goal = Goal {
+            position: g.position,
+            heading: g.heading,
+            tolerance,
+            heading_tolerance,
+        };
+
+        let s = &e.start;
+        for (what, h) in [("start.heading", s.heading), ("goal.heading", g.heading)] {
+            if let Some(h) = h
+                && h.abs() > std::f64::consts::TAU
+            {
+                return Err(self.err(
+                    at(what),
+                    format!(
+                        "{h} is more than a full turn: headings are in radians (90 degrees is \
+                         1.5708, 180 degrees is 3.14159); give a value in [-6.2832, 6.2832]"
+                    ),
+                ));
+            }
+        }
+        let p0 = Vec2::new(s.position[0], s.position[1]);
+        let start = match s.velocity {
+            Some(vel) => {
+                if s.speed.is_some() {
+                    return Err(self.err(
+                        at("start.velocity"),
+                        "give either `velocity` or `speed`, not both",
+                    ));
+                }
+                let toward = goal.position() - p0;
+                let heading = s.heading.unwrap_or(toward.y.atan2(toward.x));
+                State::with_velocity(p0.x, p0.y, Vec2::new(vel[0], vel[1]), heading)
+            }
+            None => {
+                let toward = goal.position() - p0;
+                let heading = s.heading.unwrap_or(if toward.norm() > 0.0 {
+                    toward.y.atan2(toward.x)
+                } else {
+                    0.0
+                });
+                State::new(p0.x, p0.y, heading, s.speed.unwrap_or(0.0))
+            }
+        };
+        // Holonomic agents have no reverse gear: their speed is a magnitude.
+        let v_low = match dynamics {
+            Dynamics::Unicycle => limits.v_min,
+            Dynamics::Holonomic => 0.0,
+        };
+        if start.v > limits.v_max + 1e-9 || start.v < v_low - 1e-9 {
+            return Err(self.err(
+                at("start"),
+                format!(
+                    "initial speed {} is outside [{v_low}, {}] allowed for this {} agent",
+                    start.v,
+                    limits.v_max,
+                    dynamics.name()
+                ),
+            ));
+        }
+
+        // Bounds and obstacles: the body must fit at the start and at the goal.
+        for (what, q) in [("start.position", p0), ("goal.position", goal.position())] {
+            let clearance = map.boundary_clearance(q);
+            if clearance < radius {
+                let b = map.boundary;
+                return Err(self.err(
+                    at(what),
+                    format!(
+                        "[{}, {}] puts the body (radius {radius}) outside the boundary x [{}, {}], y [{}, {}]",
+                        q.x, q.y, b.min[0], b.max[0], b.min[1], b.max[1]
+                    ),
+                ));
+            }
+            for (k, o) in map.obstacles.iter().enumerate() {
+                let d = o.signed_distance(q);
+                if d < radius {
+                    let label = o
+                        .name
+                        .as_ref()
+                        .map(|n| format!("obstacles[{k}] `{n}`"))
+                        .unwrap_or(format!("obstacles[{k}]"));
+                    return Err(self.err(
+                        at(what),
+                        format!(
+                            "[{}, {}] overlaps {label} (distance {d:.3} m < radius {radius})",
+                            q.x, q.y
+                        ),
+                    ));
+                }
+            }
+        }
+
+        Ok(SceneAgent {
+            spec: AgentSpec {
+                id: AgentId(i),
+                name: e.name.clone().unwrap_or(format!("agent{i}")),
+                radius,
+                dynamics,
+                limits,
+                goal,
+                perception,
+            },
+            start,
+            planner,
+            profile: e.profile.clone(),
+        })
+    }
+}
