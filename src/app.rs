@@ -249,7 +249,7 @@ pub fn show(name: &str) -> Result<String, AppError> {
                     builtin::scenario_names().join(", "),
                     builtin::profile_names().join(", ")
                 ),
-                more: Vec::new(),
+                more: Box::default(),
             })),
         },
     }

@@ -56,7 +56,7 @@ fn bad(scene: &Scene, path: &str, message: String) -> SceneError {
         column: None,
         path: path.to_string(),
         message,
-        more: Vec::new(),
+        more: Box::default(),
     }
 }
 
@@ -348,7 +348,7 @@ fn check_mix_profile(scene: &Scene, p: &str) -> Result<(), SceneError> {
                 String::new()
             }
         ),
-        more: Vec::new(),
+        more: Box::default(),
     })
 }
 

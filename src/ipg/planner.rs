@@ -200,7 +200,7 @@ impl IpgPlanner {
         let (a, w) = crate::steering::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
         self.previous.clear();
         let mut plan = Plan::control(Control::Unicycle { a, w }).with_status("arrival");
-        plan.diagnostics = vec![("distance_to_goal".into(), dist)];
+        plan.diagnostics = vec![("distance_to_goal", dist)];
         Some(plan)
     }
 
@@ -316,22 +316,19 @@ impl IpgPlanner {
             })
             .collect();
         plan.diagnostics = vec![
-            ("cost".into(), report.cost),
-            ("Q_term".into(), terms.ego_goal),
-            ("D_term".into(), terms.safety),
-            ("iterations".into(), report.iterations as f64),
-            ("gradient_norm".into(), report.gradient_norm),
-            ("candidates".into(), o.candidates as f64),
-            ("chosen".into(), o.chosen as f64),
-            ("d_safe".into(), o.d_safe),
-            ("neighbours".into(), o.neighbours as f64),
-            ("feasible".into(), if o.feasible { 1.0 } else { 0.0 }),
-            ("deadlock".into(), if o.deadlock { 1.0 } else { 0.0 }),
-            ("safety_filter".into(), if o.filtered { 1.0 } else { 0.0 }),
-            (
-                "yielding_assumed".into(),
-                self.deadlock.yielding.len() as f64,
-            ),
+            ("cost", report.cost),
+            ("Q_term", terms.ego_goal),
+            ("D_term", terms.safety),
+            ("iterations", report.iterations as f64),
+            ("gradient_norm", report.gradient_norm),
+            ("candidates", o.candidates as f64),
+            ("chosen", o.chosen as f64),
+            ("d_safe", o.d_safe),
+            ("neighbours", o.neighbours as f64),
+            ("feasible", if o.feasible { 1.0 } else { 0.0 }),
+            ("deadlock", if o.deadlock { 1.0 } else { 0.0 }),
+            ("safety_filter", if o.filtered { 1.0 } else { 0.0 }),
+            ("yielding_assumed", self.deadlock.yielding.len() as f64),
         ];
         // e.g. "converged,from=warm" or "max_iterations,infeasible,from=left".
         plan.status = Some(

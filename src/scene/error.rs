@@ -15,8 +15,9 @@ pub struct SceneError {
     pub path: String,
     /// What is wrong and what is allowed.
     pub message: String,
-    /// Further independent errors of the same scene, in file order.
-    pub more: Vec<SceneError>,
+    /// Further independent errors of the same scene, in file order (boxed: keeps the error
+    /// small for `Result`s on the happy path).
+    pub more: Box<[SceneError]>,
 }
 
 impl SceneError {
@@ -25,7 +26,9 @@ impl SceneError {
     pub fn collect(errors: Vec<SceneError>) -> Option<SceneError> {
         let mut it = errors.into_iter();
         let mut first = it.next()?;
-        first.more.extend(it);
+        let mut more = std::mem::take(&mut first.more).into_vec();
+        more.extend(it);
+        first.more = more.into_boxed_slice();
         Some(first)
     }
 

@@ -66,7 +66,7 @@ impl SceneFile {
             column: None,
             path: String::new(),
             message: format!("cannot write the scene as YAML: {message}"),
-            more: Vec::new(),
+            more: Box::default(),
         })
     }
 }

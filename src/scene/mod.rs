@@ -110,7 +110,7 @@ impl Scene {
                     )
                 }
             ),
-            more: Vec::new(),
+            more: Box::default(),
         })?;
         Self::from_yaml_with(&text, path_or_name, path.parent(), registry)
     }
@@ -171,7 +171,7 @@ impl Scene {
                 column: None,
                 path: String::new(),
                 message: "must be at least 1".into(),
-                more: Vec::new(),
+                more: Box::default(),
             });
         }
         self.settings.max_steps = steps;
@@ -221,7 +221,7 @@ impl Scene {
                         f => format!("agents[{}].planner.{f}", a.spec.id),
                     },
                     message: e.message,
-                    more: Vec::new(),
+                    more: Box::default(),
                 })
             })
             .collect()
@@ -243,7 +243,7 @@ impl Scene {
             column: None,
             path: String::new(),
             message: e.to_string(),
-            more: Vec::new(),
+            more: Box::default(),
         })
     }
 }
@@ -256,7 +256,7 @@ fn env_registry() -> Result<Registry, SceneError> {
         column: None,
         path: String::new(),
         message: e.to_string(),
-        more: Vec::new(),
+        more: Box::default(),
     })
 }
 
@@ -292,7 +292,7 @@ fn with_scene_plugins(
                 column: loc.map(|l| l.1),
                 path,
                 message: e.to_string(),
-                more: Vec::new(),
+                more: Box::default(),
             }
         })?;
     }

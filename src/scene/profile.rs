@@ -123,7 +123,7 @@ impl Resolver<'_> {
                 column,
                 path: field.to_string(),
                 message: msg,
-                more: Vec::new(),
+                more: Box::default(),
             }
         };
         if !(p.radius > 0.0) {

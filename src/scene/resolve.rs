@@ -37,7 +37,7 @@ impl Resolver<'_> {
             column,
             path,
             message: message.into(),
-            more: Vec::new(),
+            more: Box::default(),
         }
     }
 
@@ -54,6 +54,40 @@ impl Resolver<'_> {
         file: SceneFile,
         registry: &Registry,
     ) -> Result<Scene, SceneError> {
+        self.check_header(&file)?;
+        // From here on, mistakes in different obstacles, zones and agents are independent:
+        // all of them are reported at once.
+        let mut errors = Vec::new();
+        let map = self.map(&file, &mut errors)?;
+        let agents = self.agents(&file, &map, &mut errors);
+        if let Some(e) = SceneError::collect(errors) {
+            return Err(e);
+        }
+        let scene = Scene {
+            name: file.name.clone(),
+            description: file.description.clone(),
+            source: self.origin.to_string(),
+            settings: SimSettings {
+                dt: file.dt,
+                max_steps: file.max_steps,
+                on_collision: file.on_collision,
+                on_goal: file.on_goal,
+                on_planner_error: file.on_planner_error,
+            },
+            seed: file.seed,
+            map,
+            zones: file.zones.clone(),
+            agents,
+            file,
+            dir: self.dir.map(Path::to_path_buf),
+            registry: registry.clone(),
+        };
+        self.check_planners(&scene)?;
+        Ok(scene)
+    }
+
+    /// The scene-wide fields: name, dt, max_steps, boundary, default perception.
+    fn check_header(&self, file: &SceneFile) -> Result<(), SceneError> {
         // The name becomes the default output folder: one plain path component.
         let n = &file.name;
         if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\', '\0']) {
@@ -81,9 +115,13 @@ impl Resolver<'_> {
             ));
         }
         self.check_perception("perception", &file.perception)?;
-        // From here on, mistakes in different obstacles, zones and agents are independent:
-        // all of them are reported at once.
-        let mut errors = Vec::new();
+        Ok(())
+    }
+
+    /// The map: obstacles (each checked) and zones. An unusable obstacle ends the check
+    /// here, since the agents are checked against all obstacles.
+    fn map(&self, file: &SceneFile, errors: &mut Vec<SceneError>) -> Result<Arc<Map>, SceneError> {
+        let b = file.boundary;
         let mut obstacles = Vec::new();
         for (k, entry) in file.obstacles.iter().enumerate() {
             let (name, shape) = entry.split();
@@ -116,18 +154,28 @@ impl Resolver<'_> {
             ));
         }
         if obstacles.len() < file.obstacles.len()
-            && let Some(e) = SceneError::collect(std::mem::take(&mut errors))
+            && let Some(e) = SceneError::collect(std::mem::take(errors))
         {
             // The agents are checked against the obstacles: without all of them, stop here.
             return Err(e);
         }
-        let map = Arc::new(Map::new(b, obstacles));
+        Ok(Arc::new(Map::new(b, obstacles)))
+    }
+
+    /// Every agent, each checked on its own and against those before it (names, starts,
+    /// goals); the unusable ones are left out and their errors added to `errors`.
+    fn agents(
+        &mut self,
+        file: &SceneFile,
+        map: &Map,
+        errors: &mut Vec<SceneError>,
+    ) -> Vec<SceneAgent> {
         if file.agents.is_empty() {
             errors.push(self.err("agents", "a scene needs at least one agent"));
         }
         let mut agents: Vec<SceneAgent> = Vec::new();
         for (i, entry) in file.agents.iter().enumerate() {
-            let a = match self.agent(i, entry, &file, &map) {
+            let a = match self.agent(i, entry, file, map) {
                 Ok(a) => a,
                 Err(e) => {
                     errors.push(e);
@@ -178,29 +226,12 @@ impl Resolver<'_> {
             }
             agents.push(a);
         }
-        if let Some(e) = SceneError::collect(errors) {
-            return Err(e);
-        }
-        let scene = Scene {
-            name: file.name.clone(),
-            description: file.description.clone(),
-            source: self.origin.to_string(),
-            settings: SimSettings {
-                dt: file.dt,
-                max_steps: file.max_steps,
-                on_collision: file.on_collision,
-                on_goal: file.on_goal,
-                on_planner_error: file.on_planner_error,
-            },
-            seed: file.seed,
-            map,
-            zones: file.zones.clone(),
-            agents,
-            file,
-            dir: self.dir.map(Path::to_path_buf),
-            registry: registry.clone(),
-        };
-        // Building the planners checks their parameters.
+        agents
+    }
+
+    /// Builds every planner once to check its parameters; an error in a planner that came
+    /// from a profile points into the profile.
+    fn check_planners(&self, scene: &Scene) -> Result<(), SceneError> {
         scene.build_planners().map_err(|e| {
             let i: usize = e
                 .path
@@ -231,13 +262,13 @@ impl Resolver<'_> {
                         column: loc.map(|l| l.1),
                         path,
                         message: format!("{} (used by agents[{i}])", e.message),
-                        more: Vec::new(),
+                        more: Box::default(),
                     }
                 }
                 None => self.err(e.path.clone(), e.message),
             }
         })?;
-        Ok(scene)
+        Ok(())
     }
 
     pub(super) fn check_perception(&self, path: &str, p: &Perception) -> Result<(), SceneError> {
@@ -285,8 +316,52 @@ impl Resolver<'_> {
             .dynamics
             .or(profile.as_ref().map(|p| p.dynamics))
             .unwrap_or_default();
+        let limits = self.limits(i, e, profile.as_ref())?;
+        // Layered field by field: scene defaults < profile < agent entry.
+        let mut perception = file.perception;
+        for patch in [profile.as_ref().and_then(|p| p.perception), e.perception]
+            .into_iter()
+            .flatten()
+        {
+            patch.apply(&mut perception);
+        }
+        self.check_perception(&at("perception"), &perception)?;
+
+        let goal = self.goal(i, e, profile.as_ref())?;
+        let start = self.start(i, e, &goal, dynamics, &limits)?;
+
+        // Bounds and obstacles: the body must fit at the start and at the goal.
+        let p0 = start.position();
+        for (what, q) in [("start.position", p0), ("goal.position", goal.position())] {
+            self.fits(&at(what), q, radius, map)?;
+        }
+
+        Ok(SceneAgent {
+            spec: AgentSpec {
+                id: AgentId(i),
+                name: e.name.clone().unwrap_or(format!("agent{i}")),
+                radius,
+                dynamics,
+                limits,
+                goal,
+                perception,
+            },
+            start,
+            planner,
+            profile: e.profile.clone(),
+        })
+    }
+
+    /// The agent's limits: defaults < profile < entry, checked.
+    fn limits(
+        &self,
+        i: usize,
+        e: &AgentEntry,
+        profile: Option<&Profile>,
+    ) -> Result<Limits, SceneError> {
+        let at = |f: &str| format!("agents[{i}].{f}");
         let mut limits = Limits::default();
-        if let Some(p) = &profile {
+        if let Some(p) = profile {
             p.limits.apply(&mut limits);
         }
         if let Some(l) = &e.limits {
@@ -300,20 +375,21 @@ impl Resolver<'_> {
             };
             return Err(self.err(path, err.to_string()));
         }
-        // Layered field by field: scene defaults < profile < agent entry.
-        let mut perception = file.perception;
-        for patch in [profile.as_ref().and_then(|p| p.perception), e.perception]
-            .into_iter()
-            .flatten()
-        {
-            patch.apply(&mut perception);
-        }
-        self.check_perception(&at("perception"), &perception)?;
+        Ok(limits)
+    }
 
+    /// The agent's goal with its tolerances (entry < profile < default).
+    fn goal(
+        &self,
+        i: usize,
+        e: &AgentEntry,
+        profile: Option<&Profile>,
+    ) -> Result<Goal, SceneError> {
+        let at = |f: &str| format!("agents[{i}].{f}");
         let g = &e.goal;
         let tolerance = g
             .tolerance
-            .or(profile.as_ref().map(|p| p.goal_tolerance))
+            .or(profile.map(|p| p.goal_tolerance))
             .unwrap_or_else(default_goal_tolerance);
         self.positive(&at("goal.tolerance"), tolerance)?;
         let heading_tolerance = g.heading_tolerance.unwrap_or(0.2);
@@ -325,6 +401,21 @@ impl Resolver<'_> {
             heading_tolerance,
         };
 
+        Ok(goal)
+    }
+
+    /// The agent's start state: heading toward the goal unless given, speed or velocity
+    /// within the limits.
+    fn start(
+        &self,
+        i: usize,
+        e: &AgentEntry,
+        goal: &Goal,
+        dynamics: Dynamics,
+        limits: &Limits,
+    ) -> Result<State, SceneError> {
+        let at = |f: &str| format!("agents[{i}].{f}");
+        let g = &e.goal;
         let s = &e.start;
         for (what, h) in [("start.heading", s.heading), ("goal.heading", g.heading)] {
             if let Some(h) = h
@@ -379,51 +470,39 @@ impl Resolver<'_> {
             ));
         }
 
-        // Bounds and obstacles: the body must fit at the start and at the goal.
-        for (what, q) in [("start.position", p0), ("goal.position", goal.position())] {
-            let clearance = map.boundary_clearance(q);
-            if clearance < radius {
-                let b = map.boundary;
+        Ok(start)
+    }
+
+    /// A body of `radius` at `q` lies inside the boundary and clear of every obstacle.
+    fn fits(&self, path: &str, q: Vec2, radius: f64, map: &Map) -> Result<(), SceneError> {
+        let clearance = map.boundary_clearance(q);
+        if clearance < radius {
+            let b = map.boundary;
+            return Err(self.err(
+                path,
+                format!(
+                    "[{}, {}] puts the body (radius {radius}) outside the boundary x [{}, {}], y [{}, {}]",
+                    q.x, q.y, b.min[0], b.max[0], b.min[1], b.max[1]
+                ),
+            ));
+        }
+        for (k, o) in map.obstacles.iter().enumerate() {
+            let d = o.signed_distance(q);
+            if d < radius {
+                let label = o
+                    .name
+                    .as_ref()
+                    .map(|n| format!("obstacles[{k}] `{n}`"))
+                    .unwrap_or(format!("obstacles[{k}]"));
                 return Err(self.err(
-                    at(what),
+                    path,
                     format!(
-                        "[{}, {}] puts the body (radius {radius}) outside the boundary x [{}, {}], y [{}, {}]",
-                        q.x, q.y, b.min[0], b.max[0], b.min[1], b.max[1]
+                        "[{}, {}] overlaps {label} (distance {d:.3} m < radius {radius})",
+                        q.x, q.y
                     ),
                 ));
             }
-            for (k, o) in map.obstacles.iter().enumerate() {
-                let d = o.signed_distance(q);
-                if d < radius {
-                    let label = o
-                        .name
-                        .as_ref()
-                        .map(|n| format!("obstacles[{k}] `{n}`"))
-                        .unwrap_or(format!("obstacles[{k}]"));
-                    return Err(self.err(
-                        at(what),
-                        format!(
-                            "[{}, {}] overlaps {label} (distance {d:.3} m < radius {radius})",
-                            q.x, q.y
-                        ),
-                    ));
-                }
-            }
         }
-
-        Ok(SceneAgent {
-            spec: AgentSpec {
-                id: AgentId(i),
-                name: e.name.clone().unwrap_or(format!("agent{i}")),
-                radius,
-                dynamics,
-                limits,
-                goal,
-                perception,
-            },
-            start,
-            planner,
-            profile: e.profile.clone(),
-        })
+        Ok(())
     }
 }

@@ -50,7 +50,7 @@ fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneEr
             column,
             message: describe(&path, &e.without_snippet().to_string()),
             path,
-            more: Vec::new(),
+            more: Box::default(),
         }
     })
 }
