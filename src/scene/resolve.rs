@@ -13,7 +13,7 @@ use crate::dynamics::{Dynamics, Limits, State};
 use crate::geometry::Vec2;
 use crate::map::{Map, Obstacle};
 use crate::registry::Registry;
-use crate::sim::{OnGoal, SimSettings};
+use crate::sim::{OnCollision, OnGoal, SimSettings};
 
 pub(super) struct Resolver<'a> {
     pub(super) origin: &'a str,
@@ -204,18 +204,21 @@ impl Resolver<'_> {
                         ),
                     ));
                 }
-                // Agents that stay at their goals must fit there together: somewhere within
-                // both tolerances the bodies must be apart.
+                // Agents that stay at their goals must fit there together (somewhere within
+                // both tolerances the bodies are apart), unless contacts are let pass.
                 let g = (prev.spec.goal.position() - a.spec.goal.position()).norm();
                 let room = g + prev.spec.goal.tolerance + a.spec.goal.tolerance;
-                if file.on_goal == OnGoal::Stay && room < prev.spec.radius + a.spec.radius {
+                if file.on_goal == OnGoal::Stay
+                    && file.on_collision != OnCollision::Continue
+                    && room < prev.spec.radius + a.spec.radius
+                {
                     errors.push(self.err(
                         format!("agents[{i}].goal.position"),
                         format!(
                             "goal is {g:.3} m from the goal of agent {} `{}`; with both \
                              tolerances the bodies cannot be {:.3} m apart there: they would \
-                             collide on arrival (move a goal, or use `on_goal: remove` to take \
-                             agents out at their goals)",
+                             collide on arrival (move a goal, use `on_goal: remove` to take \
+                             agents out at their goals, or `on_collision: continue`)",
                             prev.spec.id,
                             prev.spec.name,
                             prev.spec.radius + a.spec.radius

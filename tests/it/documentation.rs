@@ -53,8 +53,10 @@ fn every_planner_parameter_is_documented_and_every_documented_one_exists() {
         fields.retain(|f| f != "type");
         let listed = documented(&docs, ty);
         for f in &fields {
+            // A map-valued parameter may be documented by its entries (`randomize.x`).
+            let entries = format!("{f}.");
             assert!(
-                listed.contains(f),
+                listed.contains(f) || listed.iter().any(|l| l.starts_with(&entries)),
                 "`{ty}` parameter `{f}` is not in docs/planners.md's table (it has {listed:?})"
             );
         }

@@ -184,9 +184,13 @@ fn bad_sampling_requests_are_clear_errors() {
         .map(|_| ())
         .unwrap_err();
     assert!(e.to_string().contains("no room"), "{e}");
+    // One zone is a scene error of its own; none is a scene that cannot be sampled.
+    let one_zone = "name: open\nboundary: {min: [-5, -5], max: [5, 5]}\nzones: {a: {min: [-5, -5], max: [0, 5]}}\n\
+         agents: [{profile: blind, start: {position: [-1, 0]}, goal: {position: [1, 0]}}]\n";
+    let e = Scene::from_yaml(one_zone, "open.yaml", None).unwrap_err();
+    assert!(e.to_string().contains("one zone is of no use"), "{e}");
     let no_zones = Scene::from_yaml(
-        "name: open\nboundary: {min: [-5, -5], max: [5, 5]}\nzones: {a: {min: [-5, -5], max: [0, 5]}}\n\
-         agents: [{profile: blind, start: {position: [-1, 0]}, goal: {position: [1, 0]}}]\n",
+        &one_zone.replace("zones: {a: {min: [-5, -5], max: [0, 5]}}\n", ""),
         "open.yaml",
         None,
     )

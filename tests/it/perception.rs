@@ -141,12 +141,13 @@ fn k_nearest_match_the_full_observation(extra: &str, leaving: bool) {
     for i in 0..48 {
         let (x, y) = (-7.0 + 2.0 * (i % 8) as f64, -6.0 + 2.4 * (i / 8) as f64);
         let (turn, k) = (0.2 + 0.05 * (i % 7) as f64, 1 + i % 6);
-        let heading = 0.7 * i as f64;
-        // 0.3 to 1.2 m ahead, so that they leave at different steps.
+        let heading = (0.7 * i as f64).rem_euclid(std::f64::consts::TAU);
+        // 0.3 to 1.2 m ahead of a 0.25 m tolerance, so that they leave at different steps
+        // (none exactly on the tolerance at the start, where rounding would decide).
         let ahead = 0.3 + 0.1 * (i % 10) as f64;
         let goal = if leaving && i % 5 == 0 {
             format!(
-                "{{position: [{}, {}], tolerance: 0.3}}",
+                "{{position: [{}, {}], tolerance: 0.25}}",
                 x + ahead * heading.cos(),
                 y + ahead * heading.sin()
             )
