@@ -29,6 +29,7 @@ pub struct Goal {
 }
 
 impl Goal {
+    /// The goal position as a vector (m).
     pub fn position(&self) -> Vec2 {
         Vec2::new(self.position[0], self.position[1])
     }
@@ -81,12 +82,18 @@ impl Default for Perception {
 /// Everything fixed about an agent for one episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AgentSpec {
+    /// Index in the scene.
     pub id: AgentId,
+    /// Name from the scene (`agent{i}` when unset); unique within the scene.
     pub name: String,
     /// Body radius (m), > 0.
     pub radius: f64,
+    /// Motion model (unicycle or holonomic).
     pub dynamics: Dynamics,
+    /// Speed, acceleration and turn-rate limits.
     pub limits: Limits,
+    /// Where the agent wants to be.
     pub goal: Goal,
+    /// What the agent can see of others.
     pub perception: Perception,
 }

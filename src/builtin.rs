@@ -51,18 +51,22 @@ pub const PROFILES: &[(&str, &str)] = embed!("agents":
 /// The scene run when `ipgsim run` gets no scene.
 pub const DEFAULT_SCENARIO: &str = "ipg_hallway";
 
+/// The YAML of the built-in scene `name`, if there is one.
 pub fn scenario(name: &str) -> Option<&'static str> {
     SCENARIOS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
+/// The YAML of the built-in agent profile `name`, if there is one.
 pub fn profile(name: &str) -> Option<&'static str> {
     PROFILES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
+/// The names of the built-in scenes, in [`SCENARIOS`] order.
 pub fn scenario_names() -> Vec<&'static str> {
     SCENARIOS.iter().map(|(n, _)| *n).collect()
 }
 
+/// The names of the built-in agent profiles, in [`PROFILES`] order.
 pub fn profile_names() -> Vec<&'static str> {
     PROFILES.iter().map(|(n, _)| *n).collect()
 }

@@ -21,9 +21,11 @@ pub struct State {
 }
 
 impl State {
+    /// A state at `(x, y)` (m) with heading `theta` (rad) and signed speed `v` (m/s).
     pub fn new(x: f64, y: f64, theta: f64, v: f64) -> Self {
         Self { x, y, theta, v }
     }
+    /// Position (m).
     pub fn position(&self) -> Vec2 {
         Vec2::new(self.x, self.y)
     }
@@ -42,6 +44,7 @@ impl State {
         };
         Self::new(x, y, theta, speed)
     }
+    /// True when no component is NaN or infinite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite() && self.v.is_finite()
     }
@@ -52,12 +55,23 @@ impl State {
 #[serde(rename_all = "snake_case")]
 pub enum Control {
     /// Unicycle input: acceleration `a` (m/s^2) and turn rate `w` (rad/s).
-    Unicycle { a: f64, w: f64 },
+    Unicycle {
+        /// Acceleration (m/s^2).
+        a: f64,
+        /// Turn rate (rad/s).
+        w: f64,
+    },
     /// Holonomic input: the new velocity (m/s).
-    Velocity { vx: f64, vy: f64 },
+    Velocity {
+        /// Velocity, x component (m/s).
+        vx: f64,
+        /// Velocity, y component (m/s).
+        vy: f64,
+    },
 }
 
 impl Control {
+    /// True when no component is NaN or infinite.
     pub fn is_finite(&self) -> bool {
         match *self {
             Control::Unicycle { a, w } => a.is_finite() && w.is_finite(),
@@ -78,6 +92,7 @@ pub enum Dynamics {
 }
 
 impl Dynamics {
+    /// The name scene files use: `unicycle` or `holonomic`.
     pub fn name(self) -> &'static str {
         match self {
             Dynamics::Unicycle => "unicycle",
@@ -114,10 +129,22 @@ impl Default for Limits {
 /// Why a set of limits is unusable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LimitsError {
+    /// `v_max`, `a_max` or `w_max` is not positive (or is NaN).
     #[error("{field} must be > 0 (got {value})")]
-    NonPositive { field: &'static str, value: f64 },
+    NonPositive {
+        /// The limit's name (`v_max`, `a_max` or `w_max`).
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// `v_min` is above `v_max`.
     #[error("v_min ({v_min}) must not exceed v_max ({v_max})")]
-    MinAboveMax { v_min: f64, v_max: f64 },
+    MinAboveMax {
+        /// Lowest speed (m/s).
+        v_min: f64,
+        /// Highest speed (m/s).
+        v_max: f64,
+    },
 }
 
 impl Limits {
@@ -148,11 +175,15 @@ impl Limits {
 /// Why a control cannot be applied.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControlError {
+    /// The control has a NaN or infinite component.
     #[error("control has non-finite values: {0:?}")]
     NonFinite(Control),
+    /// The control's variant does not fit the agent's motion model.
     #[error("a {dynamics} agent cannot take a {got} control")]
     WrongKind {
+        /// The agent's motion model ([`Dynamics::name`]).
         dynamics: &'static str,
+        /// The kind of control it got, e.g. `unicycle (a, w)`.
         got: &'static str,
     },
 }

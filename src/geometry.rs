@@ -33,12 +33,15 @@ pub struct Aabb {
 }
 
 impl Aabb {
+    /// Extent along x (m).
     pub fn width(&self) -> f64 {
         self.max[0] - self.min[0]
     }
+    /// Extent along y (m).
     pub fn height(&self) -> f64 {
         self.max[1] - self.min[1]
     }
+    /// The centre point (m).
     pub fn center(&self) -> Vec2 {
         Vec2::new(
             0.5 * (self.min[0] + self.max[0]),
@@ -92,10 +95,18 @@ fn is_zero(a: &f64) -> bool {
 /// Why a shape is not usable.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ShapeError {
+    /// A circle's radius or a rectangle's side is not positive (or is NaN).
     #[error("{field} must be > 0 (got {value})")]
-    NonPositive { field: &'static str, value: f64 },
+    NonPositive {
+        /// The dimension's name (`radius`, `size[0]` or `size[1]`).
+        field: &'static str,
+        /// Its value (m).
+        value: f64,
+    },
+    /// A polygon has fewer than three vertices (the count it has).
     #[error("a polygon needs at least 3 vertices (got {0})")]
     TooFewVertices(usize),
+    /// A polygon is not strictly convex.
     #[error("the polygon is not convex (or has repeated or collinear vertices)")]
     NotConvex,
 }
@@ -267,6 +278,7 @@ impl Collider {
         Ok(Self { shape, pose, kind })
     }
 
+    /// The shape this collider was made from.
     pub fn shape(&self) -> &Shape {
         &self.shape
     }

@@ -20,6 +20,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Only `plugin::native` may use `unsafe` (it loads and calls plugin libraries).
 #![deny(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod agent;
 #[cfg(feature = "cli")]

@@ -11,12 +11,14 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// An obstacle of `shape`, labelled `name`; fails when the shape is invalid.
     pub fn new(name: Option<String>, shape: Shape) -> Result<Self, ShapeError> {
         Ok(Self {
             name,
             collider: Collider::new(shape)?,
         })
     }
+    /// The obstacle's shape.
     pub fn shape(&self) -> &Shape {
         self.collider.shape()
     }
@@ -43,10 +45,12 @@ impl Obstacle {
 pub struct Map {
     /// Agents must stay inside this rectangle.
     pub boundary: Aabb,
+    /// Static obstacles, in scene-file order (collision events name them by index).
     pub obstacles: Vec<Obstacle>,
 }
 
 impl Map {
+    /// A map of `boundary` and `obstacles`.
     pub fn new(boundary: Aabb, obstacles: Vec<Obstacle>) -> Self {
         Self {
             boundary,

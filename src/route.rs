@@ -375,6 +375,7 @@ impl CostToGo {
         Self { grid, dist, goal }
     }
 
+    /// The goal the distances lead to (m).
     pub fn goal(&self) -> Vec2 {
         self.goal
     }

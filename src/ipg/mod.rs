@@ -1,4 +1,3 @@
-#![warn(missing_docs)]
 //! Imagined potential games (paper, Section III and Appendices A-B).
 //!
 //! [`game`] is one ego agent's imagined game as an optimal-control problem;

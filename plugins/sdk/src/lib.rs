@@ -24,6 +24,8 @@
 //! Determinism: ipgsim's results are identical at any thread count as long as `plan`
 //! depends only on the handle's own state and the observation.
 
+#![warn(missing_docs)]
+
 use std::ffi::{c_char, c_void};
 
 /// The ABI version this SDK speaks. Bumped on any change of the structs or the vtable.
@@ -46,9 +48,13 @@ pub const CONTROL_VELOCITY: u32 = 1;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AgentState {
+    /// x coordinate (m).
     pub x: f64,
+    /// y coordinate (m).
     pub y: f64,
+    /// Heading (rad, counter-clockwise from the x axis).
     pub theta: f64,
+    /// Signed forward speed (m/s; negative when reversing).
     pub v: f64,
 }
 
@@ -56,8 +62,9 @@ pub struct AgentState {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Goal {
-    /// Position (m).
+    /// x coordinate of the goal (m).
     pub x: f64,
+    /// y coordinate of the goal (m).
     pub y: f64,
     /// Reached within this distance (m).
     pub tolerance: f64,
@@ -65,7 +72,9 @@ pub struct Goal {
     pub heading: f64,
     /// Heading tolerance (rad).
     pub heading_tolerance: f64,
+    /// Nonzero when the goal has a heading (`heading` is then meaningful).
     pub has_heading: u32,
+    /// Padding; 0.
     pub reserved: u32,
 }
 
@@ -87,18 +96,23 @@ pub struct Limits {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ObservedAgent {
+    /// The agent's id (unique in the scene).
     pub id: u64,
+    /// Its kinematic state.
     pub state: AgentState,
-    /// Velocity (m/s).
+    /// Velocity, x component (m/s).
     pub vx: f64,
+    /// Velocity, y component (m/s).
     pub vy: f64,
     /// Body radius (m).
     pub radius: f64,
-    /// The ego's estimate of its goal (m).
+    /// The ego's estimate of its goal, x coordinate (m).
     pub goal_x: f64,
+    /// The ego's estimate of its goal, y coordinate (m).
     pub goal_y: f64,
     /// Nonzero once it stopped for good (reached its goal or was frozen).
     pub is_static: u32,
+    /// Padding; 0.
     pub reserved: u32,
 }
 
@@ -106,8 +120,9 @@ pub struct ObservedAgent {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ObstaclePoint {
-    /// The nearest point on the obstacle's surface (m).
+    /// x coordinate of the nearest point on the obstacle's surface (m).
     pub x: f64,
+    /// y coordinate of that point (m).
     pub y: f64,
     /// Signed distance from the ego's centre to that surface (m, negative inside).
     pub distance: f64,
@@ -123,23 +138,31 @@ pub struct Observation {
     pub time: f64,
     /// Step length (s).
     pub dt: f64,
+    /// The ego's id.
     pub ego_id: u64,
+    /// The ego's kinematic state.
     pub ego: AgentState,
-    /// Ego velocity (m/s).
+    /// Ego velocity, x component (m/s).
     pub ego_vx: f64,
+    /// Ego velocity, y component (m/s).
     pub ego_vy: f64,
     /// Ego body radius (m).
     pub radius: f64,
     /// [`DYNAMICS_UNICYCLE`] or [`DYNAMICS_HOLONOMIC`].
     pub dynamics: u32,
+    /// Padding; 0.
     pub reserved: u32,
+    /// The ego's goal.
     pub goal: Goal,
+    /// The ego's actuation limits.
     pub limits: Limits,
     /// Visible agents, nearest first (`others_len` of them).
     pub others: *const ObservedAgent,
+    /// Number of entries in `others`.
     pub others_len: usize,
     /// Every obstacle's nearest point, then the boundary's four sides, nearest first.
     pub obstacles: *const ObstaclePoint,
+    /// Number of entries in `obstacles`.
     pub obstacles_len: usize,
 }
 
@@ -149,10 +172,15 @@ pub struct Observation {
 pub struct Control {
     /// [`CONTROL_UNICYCLE`] or [`CONTROL_VELOCITY`].
     pub kind: u32,
+    /// Padding; 0.
     pub reserved: u32,
+    /// Acceleration (m/s^2), read when `kind` is [`CONTROL_UNICYCLE`].
     pub a: f64,
+    /// Turn rate (rad/s), read when `kind` is [`CONTROL_UNICYCLE`].
     pub w: f64,
+    /// New velocity, x component (m/s), read when `kind` is [`CONTROL_VELOCITY`].
     pub vx: f64,
+    /// New velocity, y component (m/s), read when `kind` is [`CONTROL_VELOCITY`].
     pub vy: f64,
 }
 
@@ -181,10 +209,13 @@ impl Control {
 #[repr(C)]
 #[derive(Debug)]
 pub struct PlanOutput {
+    /// The control to apply this step.
     pub control: Control,
     /// Room for `trajectory_capacity` states; the plugin sets `trajectory_len`.
     pub trajectory: *mut AgentState,
+    /// Number of states the `trajectory` buffer has room for.
     pub trajectory_capacity: usize,
+    /// Number of states the plugin wrote (at most `trajectory_capacity`).
     pub trajectory_len: usize,
 }
 
@@ -193,13 +224,21 @@ pub struct PlanOutput {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
+    /// `size_of::<Observation>()`.
     pub observation: u32,
+    /// `size_of::<AgentState>()`.
     pub agent_state: u32,
+    /// `size_of::<Goal>()`.
     pub goal: u32,
+    /// `size_of::<Limits>()`.
     pub limits: u32,
+    /// `size_of::<ObservedAgent>()`.
     pub observed_agent: u32,
+    /// `size_of::<ObstaclePoint>()`.
     pub obstacle_point: u32,
+    /// `size_of::<Control>()`.
     pub control: u32,
+    /// `size_of::<PlanOutput>()`.
     pub plan_output: u32,
 }
 
@@ -275,16 +314,23 @@ pub type FreeStringFn = unsafe extern "C" fn(text: *mut c_char);
 pub struct PluginVtable {
     /// Must equal [`ABI_VERSION`].
     pub abi_version: u32,
+    /// Padding; 0.
     pub reserved: u32,
+    /// The struct sizes the plugin was compiled with ([`Layout::current`]).
     pub layout: Layout,
     /// NUL-terminated UTF-8, static.
     pub name: *const c_char,
     /// NUL-terminated UTF-8, static.
     pub version: *const c_char,
+    /// See [`ManifestFn`].
     pub manifest: Option<ManifestFn>,
+    /// See [`CreateFn`].
     pub create: Option<CreateFn>,
+    /// See [`PlanFn`].
     pub plan: Option<PlanFn>,
+    /// See [`DestroyFn`].
     pub destroy: Option<DestroyFn>,
+    /// See [`FreeStringFn`].
     pub free_string: Option<FreeStringFn>,
 }
 
@@ -312,6 +358,7 @@ impl std::ops::Deref for View<'_> {
 /// What a planner decided.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Plan {
+    /// The control to apply this step.
     pub control: Control,
     /// The planned trajectory (optional; the host keeps as many states as it has room
     /// for).
