@@ -64,11 +64,14 @@ impl Track {
 /// One agent's result in an episode (a field of each line of `episodes.jsonl`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentResult {
+    /// The agent's name in the scene.
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The profile it came from, if any.
     pub profile: Option<String>,
     /// Planner type, e.g. `ipg`.
     pub planner: String,
+    /// How its episode ended.
     pub outcome: Outcome,
     /// Seconds from the start to the goal.
     pub time_to_goal: Option<f64>,
@@ -95,6 +98,7 @@ pub struct AgentResult {
     pub deadlock_time: f64,
     /// Root mean square of the jerk (m/s^3) while active.
     pub jerk_rms: Option<f64>,
+    /// Steps at which its planner returned an error.
     pub planner_errors: u64,
     /// At the agent's first collision with another agent: its speed toward that agent
     /// (m/s) in the state that shows the contact. Above `stall_speed` it drove into the

@@ -30,12 +30,16 @@ use crate::sim::{EndReason, Outcome};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EpisodeOutcome {
+    /// Every agent reached its goal.
     Success,
+    /// Some agent collided.
     Collision,
+    /// No collision, but some agent did not reach its goal (e.g. the step limit came first).
     Timeout,
 }
 
 impl EpisodeOutcome {
+    /// The class of an episode whose agents ended as `agents`.
     pub fn of(agents: &[AgentResult]) -> Self {
         if agents.iter().any(|a| a.outcome == Outcome::Collided) {
             EpisodeOutcome::Collision
@@ -52,14 +56,20 @@ impl EpisodeOutcome {
 pub struct EpisodeRecord {
     /// The variant: mix and ablations, e.g. `ipg -conservative` (see [`SampleSpec::label`]).
     pub variant: String,
+    /// The sampling seed (the scene's agents and goals are drawn from it).
     pub seed: u64,
     /// Identifies the evaluation (scene, profiles, agent count, steps, version): episodes
     /// of another evaluation are never mixed in.
     pub fingerprint: String,
+    /// The scene's name.
     pub scene: String,
+    /// Steps simulated.
     pub steps: u64,
+    /// Why the episode ended.
     pub end_reason: EndReason,
+    /// The episode's class.
     pub outcome: EpisodeOutcome,
+    /// Per-agent results, in agent order.
     pub agents: Vec<AgentResult>,
 }
 
@@ -147,14 +157,20 @@ pub enum EvalError {
     /// `episodes.jsonl` holds something else.
     #[error("{path}:{line}: {message}")]
     BadRecords {
+        /// The records file.
         path: PathBuf,
+        /// The offending line (1-based).
         line: usize,
+        /// What is wrong with it.
         message: String,
     },
     #[error("{path}: {source}")]
+    /// Reading or writing a file failed.
     Io {
+        /// The file.
         path: PathBuf,
         #[source]
+        /// The underlying error.
         source: std::io::Error,
     },
 }

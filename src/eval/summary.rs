@@ -11,12 +11,16 @@ use crate::sim::Outcome;
 /// Mean and sample standard deviation of the values present.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stat {
+    /// Number of finite values.
     pub n: usize,
+    /// Their mean (NaN when `n == 0`).
     pub mean: f64,
+    /// Their sample standard deviation (0 when `n == 1`, NaN when `n == 0`).
     pub std: f64,
 }
 
 impl Stat {
+    /// The statistics of the finite values among `values` (NaN and infinities are skipped).
     pub fn of(values: impl IntoIterator<Item = f64>) -> Self {
         let v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
         let n = v.len();
@@ -37,8 +41,9 @@ impl Stat {
     }
 }
 
-/// The agent metrics summarised, in column order: (name, unit, value of one agent).
+/// Reads one metric of one agent (`None` when the agent has no value for it).
 pub type MetricFn = fn(&AgentResult) -> Option<f64>;
+/// The agent metrics summarised, in column order: (name, unit, value of one agent).
 pub const METRICS: &[(&str, &str, MetricFn)] = &[
     ("time_to_goal", "s", |a| a.time_to_goal),
     ("extra_time", "s", |a| a.extra_time),
@@ -54,19 +59,27 @@ pub const METRICS: &[(&str, &str, MetricFn)] = &[
 /// One variant's row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VariantSummary {
+    /// The variant's label (mix and ablations).
     pub variant: String,
+    /// Episodes run.
     pub episodes: usize,
+    /// Episodes classed [`EpisodeOutcome::Success`].
     pub success: usize,
+    /// Episodes classed [`EpisodeOutcome::Collision`].
     pub collision: usize,
+    /// Episodes classed [`EpisodeOutcome::Timeout`].
     pub timeout: usize,
-    /// Agents that reached their goals / all agents.
+    /// Agents in all episodes.
     pub agents: usize,
+    /// Those of them that reached their goals.
     pub agents_reached: usize,
     /// Per entry of [`METRICS`], over all agents of all episodes.
     pub metrics: Vec<Stat>,
 }
 
 impl VariantSummary {
+    /// `count / episodes`, e.g. the success rate for `count = success`; NaN without
+    /// episodes.
     pub fn rate(&self, count: usize) -> f64 {
         if self.episodes == 0 {
             f64::NAN
