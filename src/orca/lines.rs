@@ -13,6 +13,7 @@ pub const EPSILON: f64 = 1e-5;
 /// A directed line; the admissible side is its left.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Line {
+    /// A point on the line, in velocity space (m/s).
     pub point: Vec2,
     /// Unit length.
     pub direction: Vec2,
@@ -34,8 +35,11 @@ pub fn det(a: Vec2, b: Vec2) -> f64 {
 /// A disc-shaped body: an agent or a circular obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Body {
+    /// Centre (m).
     pub position: Vec2,
+    /// Velocity (m/s); zero for an obstacle.
     pub velocity: Vec2,
+    /// Radius (m).
     pub radius: f64,
 }
 
@@ -53,10 +57,13 @@ pub struct Horizons {
 /// One vertex of an obstacle polygon, linked to its neighbours (RVO2's `Obstacle`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Vertex {
+    /// The vertex (m).
     pub point: Vec2,
     /// Unit direction to the next vertex.
     pub unit_dir: Vec2,
+    /// Index of the next vertex of its polygon in [`Obstacles::vertices`].
     pub next: usize,
+    /// Index of the previous vertex of its polygon in [`Obstacles::vertices`].
     pub prev: usize,
     /// Convex corner (always true for a two-vertex segment).
     pub convex: bool,
@@ -66,6 +73,7 @@ pub struct Vertex {
 /// solid obstacles, clockwise for an enclosing boundary) and discs.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Obstacles {
+    /// Polygon vertices, each polygon's chain contiguous.
     pub vertices: Vec<Vertex>,
     /// Circular obstacles, treated as static agents with full responsibility.
     pub discs: Vec<(Vec2, f64)>,
@@ -173,6 +181,7 @@ impl Obstacles {
         }
     }
 
+    /// True when there are neither vertices nor discs.
     pub fn is_empty(&self) -> bool {
         self.vertices.is_empty() && self.discs.is_empty()
     }

@@ -52,6 +52,7 @@ pub enum Selection {
 }
 
 impl Selection {
+    /// The name shown as the plan's status (`preferred`, `solved`, `fallback`, `failed`).
     pub fn name(self) -> &'static str {
         match self {
             Selection::Preferred => "preferred",
@@ -236,6 +237,11 @@ pub struct OrcaConfig {
 }
 
 impl OrcaConfig {
+    /// Checks the parameters: horizons, `neighbor_dist`, `heading_gain` and `pref_speed`
+    /// finite and > 0, `radius_margin` finite and >= 0, `max_neighbors` at least 1, and
+    /// `reachable` only with `solver: clarabel`. [`PlannerConfig::build`] calls it first.
+    ///
+    /// [`PlannerConfig::build`]: crate::planner::PlannerConfig::build
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in [
             ("time_horizon", self.time_horizon),

@@ -14,7 +14,9 @@ use crate::geometry::Vec2;
 /// A cone `||v - centre|| <= radius` on the velocity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Disc {
+    /// Centre of the cone (m/s).
     pub centre: Vec2,
+    /// Its radius (m/s).
     pub radius: f64,
 }
 
@@ -22,10 +24,13 @@ pub struct Disc {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     #[error("the half-planes and speed limits leave no velocity")]
+    /// No velocity meets every constraint.
     Infeasible,
     #[error("clarabel stopped with status {0}")]
+    /// Clarabel ended with another status than solved (the status's name).
     Status(String),
     #[error("clarabel rejected the problem: {0}")]
+    /// Clarabel refused the problem (its message).
     Setup(String),
 }
 
@@ -134,6 +139,7 @@ impl SolverCache {
     /// At most this many shapes (an agent's line count changes slowly).
     const CAPACITY: usize = 8;
 
+    /// Drops the cached solvers.
     pub fn clear(&mut self) {
         self.kept.clear();
     }

@@ -105,12 +105,16 @@ fn csv_field(s: &str) -> String {
 /// One agent's result in `episode.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentReport {
+    /// The agent's index in the scene.
     pub id: AgentId,
+    /// The agent's name.
     pub name: String,
     /// Planner type, e.g. `blind`.
     pub planner: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The profile it came from, if any.
     pub profile: Option<String>,
+    /// How its episode ended.
     pub outcome: Outcome,
     /// Seconds from the start to reaching the goal (null if never reached).
     pub time_to_goal: Option<f64>,
@@ -119,24 +123,35 @@ pub struct AgentReport {
     /// Smallest clearance to any agent, obstacle or the boundary (m; negative = overlap;
     /// null if nothing was ever near).
     pub min_clearance: Option<f64>,
+    /// Smallest surface-to-surface distance to another agent (m; negative = overlap; null if
+    /// none was ever near).
     pub min_agent_clearance: Option<f64>,
+    /// Smallest distance from the body to an obstacle or the boundary (m; negative = overlap).
     pub min_obstacle_clearance: Option<f64>,
+    /// Steps at which its planner returned an error.
     pub planner_errors: u64,
 }
 
 /// `episode.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeReport {
+    /// The scene's name.
     pub scene: String,
+    /// Where the scene was read from (a path, or `builtin:NAME`).
     pub source: String,
+    /// The scene's seed.
     pub seed: u64,
+    /// Step length (s).
     pub dt: f64,
     /// Steps simulated.
     pub steps: u64,
     /// Simulated seconds.
     pub time: f64,
+    /// Why the episode ended (`max_steps` if it was stopped before an end).
     pub end_reason: EndReason,
+    /// Per-agent results, in agent order.
     pub agents: Vec<AgentReport>,
+    /// Every event of the episode (collisions, goals reached, planner errors, ...), in order.
     pub events: Vec<Event>,
 }
 
