@@ -21,24 +21,32 @@ use std::sync::Arc;
 /// The ego agent as it knows itself.
 #[derive(Debug, Clone, Copy)]
 pub struct EgoView {
+    /// The ego's index in the scene.
     pub id: AgentId,
+    /// Its current state.
     pub state: State,
     /// Its velocity (m/s): `state.velocity()`, computed once per step.
     pub velocity: Vec2,
+    /// Body radius (m).
     pub radius: f64,
+    /// Its goal.
     pub goal: Goal,
+    /// Its actuation limits.
     pub limits: Limits,
+    /// Its motion model.
     pub dynamics: Dynamics,
 }
 
 /// Another agent as the ego perceives it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ObservedAgent {
+    /// Its index in the scene.
     pub id: AgentId,
     /// Its current state.
     pub state: State,
     /// Its velocity (m/s): `state.velocity()`, computed once per step for all observers.
     pub velocity: Vec2,
+    /// Body radius (m).
     pub radius: f64,
     /// The ego's estimate of its goal (the true goal, as the paper assumes).
     pub goal_estimate: Goal,
@@ -55,16 +63,20 @@ pub struct Observation<'a> {
     pub time: f64,
     /// Step length (s).
     pub dt: f64,
+    /// The ego itself.
     pub ego: EgoView,
     /// Visible agents, nearest first (ties by id).
     pub others: &'a [ObservedAgent],
+    /// The static map (boundary and obstacles).
     pub map: &'a Map,
 }
 
 /// A predicted trajectory of another agent, as the planner imagined it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
+    /// The agent predicted.
     pub agent: AgentId,
+    /// Its predicted states, from the current one on, one per planner time step.
     pub states: Vec<State>,
 }
 
@@ -145,10 +157,15 @@ pub trait Planner: Send {
 /// What a planner is built for.
 #[derive(Debug, Clone, Copy)]
 pub struct BuildContext<'a> {
+    /// The agent's index in the scene.
     pub id: AgentId,
+    /// The agent's name in the scene.
     pub name: &'a str,
+    /// Body radius (m).
     pub radius: f64,
+    /// Its motion model.
     pub dynamics: Dynamics,
+    /// Its actuation limits.
     pub limits: Limits,
     /// Step length (s).
     pub dt: f64,
@@ -164,10 +181,12 @@ pub struct BuildContext<'a> {
 pub struct ConfigError {
     /// The offending field inside the planner config, e.g. `heading_gain`.
     pub field: String,
+    /// What is wrong with it.
     pub message: String,
 }
 
 impl ConfigError {
+    /// An error at `field` (a path inside the planner config) saying `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),

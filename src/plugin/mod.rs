@@ -34,37 +34,78 @@ pub use sdk::ABI_VERSION;
 /// A plugin that cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PluginError {
+    /// There is no file at the path.
     #[error("plugin {path}: no such file")]
-    NotFound { path: String },
+    NotFound {
+        /// The library's path, as given.
+        path: String,
+    },
+    /// The dynamic loader refused the library.
     #[error("plugin {path}: cannot load the library: {message}")]
-    Open { path: String, message: String },
+    Open {
+        /// The library's path.
+        path: String,
+        /// The loader's message.
+        message: String,
+    },
+    /// The library lacks one of the plugin entry symbols.
     #[error("{path} is not an ipgsim plugin: it exports no `{symbol}`")]
-    NotAPlugin { path: String, symbol: &'static str },
+    NotAPlugin {
+        /// The library's path.
+        path: String,
+        /// The missing symbol, e.g. `ipgsim_plugin_vtable`.
+        symbol: &'static str,
+    },
     #[error(
         "plugin {path}: ABI version {found}, but this ipgsim speaks version {expected}; rebuild the plugin against this ipgsim's plugin SDK"
     )]
+    /// The plugin was built for another ABI version.
     AbiMismatch {
+        /// The library's path.
         path: String,
+        /// The version the plugin speaks.
         found: u32,
+        /// The version this ipgsim speaks ([`ABI_VERSION`]).
         expected: u32,
     },
     #[error(
         "plugin {path}: struct `{what}` is {found} bytes in the plugin but {expected} in ipgsim; rebuild the plugin against this ipgsim's plugin SDK"
     )]
+    /// An ABI struct has another size in the plugin than in ipgsim.
     Layout {
+        /// The library's path.
         path: String,
+        /// The struct's field name in [`ipgsim_plugin_sdk::Layout`], e.g. `observation`.
         what: &'static str,
+        /// Its size in the plugin (bytes).
         found: u32,
+        /// Its size in ipgsim (bytes).
         expected: u32,
     },
+    /// The vtable is unusable (a null entry point, a name that is not UTF-8, ...).
     #[error("plugin {path}: {message}")]
-    BadVtable { path: String, message: String },
+    BadVtable {
+        /// The library's path.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The manifest is not JSON of the expected form, or names a planner type badly.
     #[error("plugin {path}: bad manifest: {message}")]
-    BadManifest { path: String, message: String },
+    BadManifest {
+        /// The library's path.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Two sources define the same planner type name.
     #[error("planner type `{name}` is defined twice: by {first} and by {second}")]
     Duplicate {
+        /// The planner type name.
         name: String,
+        /// Who defined it first, e.g. `plugin PATH` or ipgsim itself.
         first: String,
+        /// The plugin defining it again (`plugin PATH`).
         second: String,
     },
 }
@@ -76,6 +117,7 @@ pub struct PluginLibrary {
     pub path: PathBuf,
     /// The plugin's own name and version.
     pub name: String,
+    /// The plugin's version text.
     pub version: String,
     /// The planner types it defines.
     pub types: Vec<String>,
@@ -87,9 +129,11 @@ pub struct PluginLibrary {
 pub struct PluginType {
     /// The name scenes use as `type:`.
     pub name: String,
+    /// One line describing it (from the manifest).
     pub description: String,
     /// A JSON schema of its config (the fields besides `type`).
     pub config_schema: serde_json::Value,
+    /// The library that defines it.
     pub library: Arc<PluginLibrary>,
     /// `name`, leaked once per type (types are never unregistered).
     static_name: &'static str,
@@ -165,6 +209,7 @@ pub fn open(path: impl AsRef<Path>) -> Result<(Arc<PluginLibrary>, Vec<PluginTyp
 /// The config of a plugin planner, as a scene gives it: the type and its other fields.
 #[derive(Debug, Clone)]
 pub struct PluginConfig {
+    /// The plugin planner type named by `type`.
     pub plugin_type: Arc<PluginType>,
     /// The fields besides `type`, passed to the plugin's `create` as a JSON object.
     pub config: serde_json::Map<String, serde_json::Value>,
