@@ -24,7 +24,9 @@ pub enum AppError {
     /// Writing outputs failed (exit code 1).
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder written.
         path: PathBuf,
+        /// The underlying error.
         #[source]
         source: std::io::Error,
     },

@@ -169,8 +169,8 @@ pub enum EvalError {
     Io {
         /// The file.
         path: PathBuf,
-        #[source]
         /// The underlying error.
+        #[source]
         source: std::io::Error,
     },
 }

@@ -24,7 +24,9 @@ fn default_max_steps() -> u64 {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
+    /// The scene's name.
     pub name: String,
+    /// Free text describing the scene.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Step length (s). Default 0.1.
@@ -36,16 +38,21 @@ pub struct SceneFile {
     /// Seed of all randomness in the episode. Default 0.
     #[serde(default)]
     pub seed: u64,
+    /// What a collision does. Default `stop`.
     #[serde(default)]
     pub on_collision: OnCollision,
+    /// What happens to an agent at its goal. Default `stay`.
     #[serde(default)]
     pub on_goal: OnGoal,
+    /// What a planner failure does. Default `brake`.
     #[serde(default)]
     pub on_planner_error: OnPlannerError,
     /// Default senses of every agent (profiles and agents may change single fields).
     #[serde(default)]
     pub perception: Perception,
+    /// The rectangle agents must stay inside (m).
     pub boundary: Aabb,
+    /// Static obstacles. Default none.
     #[serde(default)]
     pub obstacles: Vec<ObstacleEntry>,
     /// Named start/goal regions for random configurations.
@@ -54,6 +61,7 @@ pub struct SceneFile {
     /// Plugin libraries to load before the agents are read (paths relative to the file).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub plugins: Vec<String>,
+    /// The agents, in order (their index is their [`AgentId`](crate::AgentId)).
     pub agents: Vec<AgentEntry>,
 }
 
@@ -75,28 +83,41 @@ impl SceneFile {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleEntry {
+    /// A disc ([`Shape::Circle`]).
     Circle {
+        /// Optional label.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
+        /// Centre `[x, y]` (m).
         center: [f64; 2],
+        /// Radius (m), > 0.
         radius: f64,
     },
+    /// A possibly rotated rectangle ([`Shape::Rectangle`]).
     Rectangle {
+        /// Optional label.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
+        /// Centre `[x, y]` (m).
         center: [f64; 2],
+        /// `[width, height]` (m), both > 0.
         size: [f64; 2],
+        /// Rotation (rad). Default 0.
         #[serde(default)]
         angle: f64,
     },
+    /// A convex polygon ([`Shape::Polygon`]).
     Polygon {
+        /// Optional label.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
+        /// At least three `[x, y]` vertices (m).
         vertices: Vec<[f64; 2]>,
     },
 }
 
 impl ObstacleEntry {
+    /// The label and the shape.
     pub fn split(&self) -> (Option<String>, Shape) {
         match self.clone() {
             ObstacleEntry::Circle {
@@ -126,12 +147,16 @@ impl ObstacleEntry {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsPatch {
+    /// Lowest speed (m/s); see [`Limits::v_min`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_min: Option<f64>,
+    /// Highest speed (m/s); see [`Limits::v_max`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub v_max: Option<f64>,
+    /// Largest |acceleration| (m/s^2); see [`Limits::a_max`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a_max: Option<f64>,
+    /// Largest |turn rate| (rad/s); see [`Limits::w_max`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub w_max: Option<f64>,
 }
@@ -157,12 +182,16 @@ impl LimitsPatch {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PerceptionPatch {
+    /// Sight range (m); see [`Perception::range`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range: Option<f64>,
+    /// See [`Perception::line_of_sight`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub line_of_sight: Option<bool>,
+    /// See [`Perception::rear_occlusion`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rear_occlusion: Option<bool>,
+    /// Radius within which others behind are seen (m); see [`Perception::behind_radius`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub behind_radius: Option<f64>,
 }
@@ -235,17 +264,21 @@ pub struct AgentEntry {
         deserialize_with = "crate::scene::planner_field::planner_opt"
     )]
     pub planner: Option<Arc<dyn PlannerConfig>>,
-    /// Body radius (m).
+    /// Body radius (m). Default: the profile's, else 0.35.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
+    /// Motion model. Default: the profile's, else `unicycle`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamics: Option<Dynamics>,
+    /// Changes single limits of the profile's (or of the defaults, [`Limits::default`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limits: Option<LimitsPatch>,
     /// Changes single fields of the scene's default perception.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perception: Option<PerceptionPatch>,
+    /// Where and how the agent starts.
     pub start: StartEntry,
+    /// Where it wants to be.
     pub goal: GoalEntry,
 }
 

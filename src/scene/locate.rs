@@ -122,6 +122,7 @@ pub struct SpanTree {
 }
 
 impl SpanTree {
+    /// The tree of a parsed document's root node.
     pub fn new(root: Spanned<Node>) -> Self {
         Self { root: Some(root) }
     }

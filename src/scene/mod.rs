@@ -41,8 +41,11 @@ use resolve::Resolver;
 /// One agent of a loaded scene, fully resolved.
 #[derive(Debug, Clone)]
 pub struct SceneAgent {
+    /// Identity, body, limits, goal and senses.
     pub spec: AgentSpec,
+    /// The start state.
     pub start: State,
+    /// The planner's configuration (from the agent entry, else its profile).
     pub planner: Arc<dyn PlannerConfig>,
     /// The profile it came from, if any.
     pub profile: Option<String>,
@@ -58,14 +61,21 @@ impl SceneAgent {
 /// A validated, resolved scene, ready to simulate.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The scene's name.
     pub name: String,
+    /// Free text from the file, if any.
     pub description: Option<String>,
     /// Where it was read from (a path, or `builtin:NAME`).
     pub source: String,
+    /// Step length, step limit and event policies.
     pub settings: SimSettings,
+    /// Seed of all randomness in the episode (planners' seeds derive from it).
     pub seed: u64,
+    /// Boundary and obstacles.
     pub map: Arc<Map>,
+    /// Named start/goal regions for random configurations (see [`crate::eval::sample()`]).
     pub zones: BTreeMap<String, Aabb>,
+    /// The agents, in file order (index = [`AgentId`]).
     pub agents: Vec<SceneAgent>,
     /// The file as written (for writing concrete variants of it).
     pub file: SceneFile,

@@ -17,13 +17,17 @@ use crate::planner::PlannerConfig;
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Profile {
+    /// Free text describing the profile.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     /// Body radius (m). Default 0.35.
     #[serde(default = "default_radius")]
     pub radius: f64,
+    /// Motion model. Default `unicycle`.
     #[serde(default)]
     pub dynamics: Dynamics,
+    /// Changes single limits of the defaults ([`Limits::default`]); agents may change
+    /// them further.
     #[serde(default)]
     pub limits: LimitsPatch,
     /// Goal distance tolerance (m). Default 0.2.
@@ -32,6 +36,7 @@ pub struct Profile {
     /// Changes single fields of the scene's default perception.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub perception: Option<PerceptionPatch>,
+    /// The planner (`{type: NAME, ...}`), used unless the agent gives its own.
     #[serde(deserialize_with = "crate::scene::planner_field::planner")]
     pub planner: Arc<dyn PlannerConfig>,
     /// Ranges drawn per agent when scenes are sampled (`ipgsim sample`, `ipgsim eval`);
@@ -60,6 +65,7 @@ pub struct ProfileRandomize {
 }
 
 impl ProfileRandomize {
+    /// True when no range is given.
     pub fn is_empty(&self) -> bool {
         self.fields().iter().all(|(_, r)| r.is_none())
     }
