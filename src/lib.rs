@@ -14,7 +14,14 @@
 //! # Ok::<(), ipgsim::SceneError>(())
 //! ```
 //!
-//! See `ARCHITECTURE.md` for the map of modules and one step.
+//! Beyond this API reference, the repository holds the guides (plain Markdown files, not
+//! part of the generated documentation):
+//!
+//! - `ARCHITECTURE.md` (repository root): the map of modules and what happens in one step;
+//! - the `docs/` folder: `scenes.md` (scene and profile files), `planners.md` (planner
+//!   types and parameters), `plugins.md` (your own planners, in Rust or as plugins),
+//!   `evaluation.md` and `metrics.md` (`ipgsim sample`/`eval` and what they measure),
+//!   `results.md` (the paper's tables, measured) and `performance.md`.
 
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

@@ -1,4 +1,4 @@
-//! Evaluation: random interactive configurations ([`sample`]), batch runs of many seeds
+//! Evaluation: random interactive configurations ([`mod@sample`]), batch runs of many seeds
 //! and agent mixes in parallel ([`evaluate`]), per-agent metrics ([`metrics`]) and their
 //! summaries ([`summary`]).
 //!

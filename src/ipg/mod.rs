@@ -1,7 +1,7 @@
 //! Imagined potential games (paper, Section III and Appendices A-B).
 //!
 //! [`game`] is one ego agent's imagined game as an optimal-control problem;
-//! [`reference`] reads games in the reference JSON format; [`planner`] is the
+//! [`mod@reference`] reads games in the reference JSON format; [`planner`] is the
 //! closed-loop `ipg` planner built on them and [`crate::ilqr`], with its parameters in
 //! [`config`].
 //!

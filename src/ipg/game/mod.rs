@@ -10,6 +10,9 @@
 //! Hessian blocks are made positive semidefinite: the pair block by clipping the
 //! tangential eigenvalue (exact eigenvalue clipping of that 4x4 block), obstacles by
 //! Gauss-Newton (which equals eigenvalue clipping for discs and boxes).
+//!
+//! [`ilqr::Dynamics`]: crate::ilqr::Dynamics
+//! [`ilqr::Cost`]: crate::ilqr::Cost
 
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
