@@ -73,7 +73,7 @@ pub struct Scene {
     pub seed: u64,
     /// Boundary and obstacles.
     pub map: Arc<Map>,
-    /// Named start/goal regions for random configurations (see [`crate::eval::sample()`]).
+    /// Named start/goal regions for random configurations (`ipgsim sample`, `ipgsim eval`).
     pub zones: BTreeMap<String, Aabb>,
     /// The agents, in file order (index = [`AgentId`]).
     pub agents: Vec<SceneAgent>,
