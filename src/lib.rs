@@ -5,7 +5,8 @@
 //! crossings where plain collision avoidance deadlocks.
 //!
 //! ```no_run
-//! let scene = ipgsim::Scene::load("scenarios/hallway_wide.yaml")?;
+//! // A scene file, or the name of a built-in scene (works from any folder).
+//! let scene = ipgsim::Scene::load("hallway_wide")?;
 //! let mut sim = scene.simulation()?;
 //! sim.run(|_| {});
 //! for a in &scene.agents {

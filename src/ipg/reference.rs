@@ -1,4 +1,4 @@
-//! Games in the reference JSON format (`shared/reference/ipg_game_T20.json`): agents with
+//! Games in the reference JSON format (`tests/data/ipg_game_T20.json`): agents with
 //! `x0, goal, Q, R, Qf`, a `pair`, `reverse`, `rect`, `walls` and `bounds` block.
 
 use serde::Deserialize;
