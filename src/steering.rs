@@ -7,6 +7,7 @@ use crate::geometry::wrap_angle;
 
 /// Unicycle tracking law: turn toward `heading` with gain `heading_gain` (1/s) and
 /// reach speed `v_des`, within the limits. Returns `(a, w)`.
+#[inline]
 pub fn track(
     s: &State,
     heading: f64,
@@ -25,6 +26,7 @@ pub fn track(
 /// Speed for heading to a point `dist` metres away along a path of `remaining` metres:
 /// at most `speed`, slow enough to stop at the end with 80% of `a_max`, and only when
 /// roughly facing it (`heading_error`).
+#[inline]
 pub fn approach_speed(speed: f64, remaining: f64, heading_error: f64, a_max: f64) -> f64 {
     speed.min((2.0 * 0.8 * a_max * remaining).sqrt()) * heading_error.cos().max(0.0).powi(3)
 }
