@@ -179,61 +179,54 @@ fn at_most(v: Vec2, speed: f64) -> Vec2 {
     if n > speed { v * (speed / n) } else { v }
 }
 
-fn d_horizon() -> f64 {
-    10.0
-}
-fn d_neighbor_dist() -> f64 {
-    15.0
-}
-fn d_max_neighbors() -> usize {
-    10
-}
-fn d_heading_gain() -> f64 {
-    2.0
-}
-fn yes() -> bool {
-    true
-}
-
 /// Parameters of the `orca` planner. Defaults are those of RVO2's examples.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct OrcaConfig {
     /// Look-ahead for agents (s), > 0. Default 10 (RVO2 `timeHorizon`).
-    #[serde(default = "d_horizon")]
     pub time_horizon: f64,
     /// Look-ahead for obstacles (s), > 0. Default 10 (RVO2 `timeHorizonObst`).
-    #[serde(default = "d_horizon")]
     pub time_horizon_obst: f64,
     /// Neighbours farther than this (centre to centre, m) are ignored, > 0. Default 15
     /// (RVO2 `neighborDist`). The agent's perception range should be at least this.
-    #[serde(default = "d_neighbor_dist")]
     pub neighbor_dist: f64,
     /// At most this many nearest neighbours, >= 1. Default 10 (RVO2 `maxNeighbors`).
-    #[serde(default = "d_max_neighbors")]
     pub max_neighbors: usize,
     /// Preferred speed (m/s), > 0. Default: the agent's `v_max`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pref_speed: Option<f64>,
     /// `clarabel` (default) or `lp2d`.
-    #[serde(default)]
     pub solver: Solver,
     /// Unicycle agents, clarabel only: also require `||v - v_now|| <= a_max dt`, so the
     /// chosen velocity is reachable this step. Default false.
-    #[serde(default)]
     pub reachable: bool,
     /// Holonomic agents: head for the next visible waypoint of a route around obstacles
     /// (true) or straight at the goal as RVO2's examples do (false). Default true; on open
     /// maps both are the same.
-    #[serde(default = "yes")]
     pub follow_route: bool,
     /// Unicycle tracking: turn-rate gain on heading error (1/s), > 0. Default 2.
-    #[serde(default = "d_heading_gain")]
     pub heading_gain: f64,
     /// Extra radius the ego reasons with (m), >= 0: room for a unicycle that cannot follow
     /// the ORCA velocity exactly. Default 0 (RVO2).
-    #[serde(default)]
     pub radius_margin: f64,
+}
+
+/// The defaults, in one place (serde fills missing fields from here): RVO2's examples'.
+impl Default for OrcaConfig {
+    fn default() -> Self {
+        Self {
+            time_horizon: 10.0,
+            time_horizon_obst: 10.0,
+            neighbor_dist: 15.0,
+            max_neighbors: 10,
+            pref_speed: None,
+            solver: Solver::default(),
+            reachable: false,
+            follow_route: true,
+            heading_gain: 2.0,
+            radius_margin: 0.0,
+        }
+    }
 }
 
 impl OrcaConfig {

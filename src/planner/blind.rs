@@ -15,40 +15,27 @@ use serde::{Deserialize, Serialize};
 
 /// Scene-file parameters of a `blind` planner.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct BlindConfig {
     /// Cruise speed (m/s). Default: the agent's `v_max`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub speed: Option<f64>,
     /// Turn-rate gain on heading error (1/s). Default 2.0.
-    #[serde(default = "default_heading_gain")]
     pub heading_gain: f64,
     /// Follow a route around obstacles (true) or drive the straight line (false). Default true.
-    #[serde(default = "yes")]
     pub follow_route: bool,
     /// Extra clearance the route keeps from obstacles beyond the body radius (m). Default 0.1.
-    #[serde(default = "default_route_margin")]
     pub route_margin: f64,
 }
 
-fn yes() -> bool {
-    true
-}
-fn default_route_margin() -> f64 {
-    0.1
-}
-
-fn default_heading_gain() -> f64 {
-    2.0
-}
-
+/// The defaults, in one place (serde fills missing fields from here).
 impl Default for BlindConfig {
     fn default() -> Self {
         Self {
             speed: None,
-            heading_gain: default_heading_gain(),
+            heading_gain: 2.0,
             follow_route: true,
-            route_margin: default_route_margin(),
+            route_margin: 0.1,
         }
     }
 }

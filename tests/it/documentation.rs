@@ -85,10 +85,18 @@ fn every_planner_parameter_is_documented_and_every_documented_one_exists() {
 
 #[test]
 fn the_defaults_are_what_an_empty_config_reads_as() {
-    // One source of truth: `IpgConfig::default()` is the config `{type: ipg}` gives.
-    let from_yaml = serde_json::to_value(default_config("ipg")).unwrap();
-    let mut from_default =
-        serde_json::to_value(&ipgsim::ipg::IpgConfig::default() as &dyn PlannerConfig).unwrap();
-    from_default["type"] = "ipg".into();
-    assert_eq!(from_yaml, from_default);
+    // One source of truth per planner: `Default` is the config `{type: NAME}` reads as.
+    let defaults: [(&str, Box<dyn PlannerConfig>); 4] = [
+        ("ipg", Box::new(ipgsim::ipg::IpgConfig::default())),
+        ("orca", Box::new(ipgsim::orca::OrcaConfig::default())),
+        ("blind", Box::new(ipgsim::planner::BlindConfig::default())),
+        ("external", Box::new(ipgsim::planner::ExternalConfig::default())),
+    ];
+    for (ty, default) in defaults {
+        assert_eq!(
+            serde_json::to_value(default_config(ty)).unwrap(),
+            serde_json::to_value(default).unwrap(),
+            "{ty}"
+        );
+    }
 }
