@@ -90,7 +90,10 @@ fn the_defaults_are_what_an_empty_config_reads_as() {
         ("ipg", Box::new(ipgsim::ipg::IpgConfig::default())),
         ("orca", Box::new(ipgsim::orca::OrcaConfig::default())),
         ("blind", Box::new(ipgsim::planner::BlindConfig::default())),
-        ("external", Box::new(ipgsim::planner::ExternalConfig::default())),
+        (
+            "external",
+            Box::new(ipgsim::planner::ExternalConfig::default()),
+        ),
     ];
     for (ty, default) in defaults {
         assert_eq!(
