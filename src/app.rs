@@ -163,13 +163,8 @@ pub fn planners(registry: &Registry) -> String {
             continue;
         }
         out += &format!("{name}\n");
-        // A linked type's defaults: its config read from `{type: NAME}` alone.
-        let defaults = registry.scope(|| {
-            serde_json::from_value::<Box<dyn crate::planner::PlannerConfig>>(
-                serde_json::json!({ "type": name }),
-            )
-        });
-        match defaults.ok().and_then(|c| serde_json::to_value(&c).ok()) {
+        let defaults = crate::planner::linked_default_config(&name);
+        match defaults.and_then(|c| serde_json::to_value(&c).ok()) {
             Some(serde_json::Value::Object(fields)) => {
                 let params: Vec<_> = fields.iter().filter(|(k, _)| *k != "type").collect();
                 if params.is_empty() {
@@ -241,18 +236,15 @@ pub fn show(name: &str) -> Result<String, AppError> {
         (None, Some(profile)) => Ok(profile.to_string()),
         (None, None) => match stem.strip_prefix("profile:").and_then(builtin::profile) {
             Some(profile) => Ok(profile.to_string()),
-            None => Err(AppError::BadInput(SceneError {
-                file: name.to_string(),
-                line: None,
-                column: None,
-                path: String::new(),
-                message: format!(
+            None => Err(AppError::BadInput(SceneError::unlocated(
+                name,
+                "",
+                format!(
                     "no built-in scene or profile of that name; scenes: {}; profiles: {}",
                     builtin::scenario_names().join(", "),
                     builtin::profile_names().join(", ")
                 ),
-                more: Box::default(),
-            })),
+            ))),
         },
     }
 }

@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::planner::{PlannerConfig, linked_planner_types};
+use crate::planner::{linked_planner_types, linked_strategies};
 use crate::plugin::{self, PluginError, PluginLibrary, PluginType};
 
 /// The planner types available to scenes: linked ones and those of loaded plugins.
@@ -140,24 +140,8 @@ impl Registry {
     /// The behaviour strategies the linked planner types can switch off (for ablations,
     /// [`crate::planner::PlannerConfig::strategies`]), each once, in the order the types
     /// (sorted) list them.
-    pub fn strategies(&self) -> Vec<&'static str> {
-        let mut out: Vec<&'static str> = Vec::new();
-        for name in self.linked {
-            // A type's strategies, from its default config (`{type: NAME}` alone).
-            let config = self.scope(|| {
-                serde_json::from_value::<Box<dyn PlannerConfig>>(
-                    serde_json::json!({ "type": name }),
-                )
-            });
-            if let Ok(c) = config {
-                for s in c.strategies() {
-                    if !out.contains(s) {
-                        out.push(s);
-                    }
-                }
-            }
-        }
-        out
+    pub fn strategies(&self) -> &'static [&'static str] {
+        linked_strategies()
     }
 
     /// True if `name` is a planner type linked into this program.

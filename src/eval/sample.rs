@@ -10,7 +10,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{Aabb, Vec2};
 use crate::planner::PlannerConfig;
-use crate::scene::{AgentEntry, GoalEntry, LimitsPatch, Scene, SceneError, SceneFile, StartEntry};
+use crate::scene::{
+    AgentEntry, GoalEntry, LimitsPatch, Profile, Scene, SceneError, SceneFile, StartEntry,
+};
 
 /// Clearance kept from walls and obstacles by sampled starts and goals (m).
 pub const WALL_MARGIN: f64 = 0.05;
@@ -50,14 +52,7 @@ impl SampleSpec {
 }
 
 fn bad(scene: &Scene, path: &str, message: String) -> SceneError {
-    SceneError {
-        file: scene.source.clone(),
-        line: None,
-        column: None,
-        path: path.to_string(),
-        message,
-        more: Box::default(),
-    }
+    SceneError::unlocated(&scene.source, path, message)
 }
 
 /// The random number stream of sample `seed` (independent of the episode's own streams,
@@ -89,20 +84,15 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
     if n == 0 {
         return Err(bad(scene, "--agents", "must be at least 1".into()));
     }
-    if !spec.ablate.is_empty() {
-        let known = scene.registry.strategies();
-        for s in &spec.ablate {
-            if !known.contains(&s.as_str()) {
-                return Err(bad(
-                    scene,
-                    "--ablate",
-                    format!("unknown strategy `{s}`; allowed: {}", known.join(", ")),
-                ));
-            }
+    let known = scene.registry.strategies();
+    for s in &spec.ablate {
+        if !known.contains(&s.as_str()) {
+            return Err(bad(
+                scene,
+                "--ablate",
+                format!("unknown strategy `{s}`; allowed: {}", known.join(", ")),
+            ));
         }
-    }
-    for p in &spec.mix {
-        check_mix_profile(scene, p)?;
     }
     let templates: Vec<AgentEntry> = if spec.mix.is_empty() {
         scene.file.agents.clone()
@@ -134,11 +124,26 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
             .collect()
     };
 
+    // Each template's profile, found and checked once (not per agent and draw).
+    let profiles = templates
+        .iter()
+        .enumerate()
+        .map(|(j, t)| match &t.profile {
+            None => Ok(None),
+            Some(name) if spec.mix.is_empty() => template_profile(scene, name)
+                .map(Some)
+                .map_err(|err| bad(scene, &format!("agents[{j}].profile"), err.to_string())),
+            Some(name) => template_profile(scene, name)
+                .map(Some)
+                .map_err(|err| mix_profile_error(scene, &spec.mix[j], err)),
+        })
+        .collect::<Result<Vec<_>, SceneError>>()?;
+
     let mut rng = stream(seed);
     let mut failure = None;
     let mut agents = None;
     for _ in 0..MAX_CONFIGURATIONS {
-        match configuration(scene, spec, &templates, &zones, n, &mut rng)? {
+        match configuration(spec, &templates, &profiles, scene, &zones, n, &mut rng) {
             Ok(a) => {
                 agents = Some(a);
                 break;
@@ -174,15 +179,29 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
 /// Where a configuration did not fit: (agent, `start` or `goal`, zone, radius).
 type NoRoom = (usize, &'static str, String, f64);
 
-/// One draw of all agents; `Ok(Err(..))` when a start or goal found no room.
+/// A template's profile and, for one read from a file, that file's absolute path (so the
+/// sampled scene finds the same profile wherever it is written; a name would be looked up
+/// beside the new file).
+type TemplateProfile = (Profile, Option<String>);
+
+fn template_profile(scene: &Scene, name: &str) -> Result<TemplateProfile, SceneError> {
+    let (profile, _, file) = scene.profile(name)?;
+    let path = file
+        .and_then(|f| std::fs::canonicalize(f).ok())
+        .map(|p| p.display().to_string());
+    Ok((profile, path))
+}
+
+/// One draw of all agents; `Err(..)` when a start or goal found no room.
 fn configuration(
-    scene: &Scene,
     spec: &SampleSpec,
     templates: &[AgentEntry],
+    profiles: &[Option<TemplateProfile>],
+    scene: &Scene,
     zones: &[(&String, &Aabb)],
     n: usize,
     rng: &mut ChaCha8Rng,
-) -> Result<Result<Vec<AgentEntry>, NoRoom>, SceneError> {
+) -> Result<Vec<AgentEntry>, NoRoom> {
     // Start zones go round a shuffled list of the zones, so agents come from as many
     // sides as possible (two agents in a hallway always meet head-on).
     let mut order: Vec<usize> = Vec::new();
@@ -207,15 +226,9 @@ fn configuration(
         // Body parameters: the template's own values win over the profile's ranges.
         let mut planner: Option<Arc<dyn PlannerConfig>> = e.planner.clone();
         let mut r = e.radius.unwrap_or(0.35);
-        if let Some(name) = &e.profile {
-            let (profile, _, file) = scene
-                .profile(name)
-                .map_err(|err| bad(scene, &format!("agents[{k}].profile"), err.to_string()))?;
-            // A profile read from a file is named by its absolute path, so the sampled
-            // scene finds the same one wherever it is written (a name would be looked up
-            // beside the new file).
-            if let Some(path) = file.and_then(|f| std::fs::canonicalize(f).ok()) {
-                e.profile = Some(path.display().to_string());
+        if let Some((profile, file)) = &profiles[k % templates.len()] {
+            if let Some(path) = file {
+                e.profile = Some(path.clone());
             }
             let mut radius = e.radius;
             let mut limits = e.limits.unwrap_or_default();
@@ -258,11 +271,11 @@ fn configuration(
             zg += 1;
         }
         let Some(start) = place(scene, rng, zones[zs], r, &placed) else {
-            return Ok(Err((k, "start", zones[zs].0.clone(), r)));
+            return Err((k, "start", zones[zs].0.clone(), r));
         };
         placed.push((start, r));
         let Some(goal) = place(scene, rng, zones[zg], r, &placed) else {
-            return Ok(Err((k, "goal", zones[zg].0.clone(), r)));
+            return Err((k, "goal", zones[zg].0.clone(), r));
         };
         placed.push((goal, r));
         e.start = StartEntry {
@@ -278,7 +291,7 @@ fn configuration(
         };
         agents.push(e);
     }
-    Ok(Ok(agents))
+    Ok(agents)
 }
 
 /// A uniform point in `zone` where a body of radius `r` clears walls, obstacles and the
@@ -308,6 +321,25 @@ fn place(
     None
 }
 
+/// A `--mix` entry whose profile is not there is the command line's mistake, not the
+/// scene's: say so, and say when the name is a planner type rather than a profile.
+fn mix_profile_error(scene: &Scene, p: &str, e: SceneError) -> SceneError {
+    if e.file != scene.source {
+        // Found but unusable: the error points into the profile file.
+        return e;
+    }
+    let is_type = scene.registry.names().iter().any(|t| t == p);
+    let hint = if is_type {
+        format!(
+            "; `{p}` is a planner type, but --mix takes agent profiles: write one (e.g. \
+             agents/{p}.yaml with `planner: {{type: {p}}}`) and name it"
+        )
+    } else {
+        String::new()
+    };
+    SceneError::unlocated("--mix", "", format!("{}{hint}", e.message))
+}
+
 /// `ipg` for `agents/ipg.yaml` or `ipg`.
 fn profile_stem(p: &str) -> String {
     Path::new(p)
@@ -319,39 +351,6 @@ fn profile_stem(p: &str) -> String {
 /// A profile path given on the command line is relative to the working directory: made
 /// absolute here, as the scene would look it up beside itself. Names stay names (profiles
 /// found in files are made absolute after lookup, in [`configuration`]).
-/// A `--mix` entry that names no profile is the command line's mistake, not the scene's:
-/// say so, and say when the name is a planner type rather than a profile.
-fn check_mix_profile(scene: &Scene, p: &str) -> Result<(), SceneError> {
-    let e = match scene.profile(&absolute_profile(p)) {
-        Ok(_) => return Ok(()),
-        Err(e) => e,
-    };
-    if e.file != scene.source {
-        // Found but unusable: the error points into the profile file.
-        return Err(e);
-    }
-    let is_type = scene.registry.names().iter().any(|t| t == p);
-    Err(SceneError {
-        file: "--mix".into(),
-        line: None,
-        column: None,
-        path: String::new(),
-        message: format!(
-            "{}{}",
-            e.message,
-            if is_type {
-                format!(
-                    "; `{p}` is a planner type, but --mix takes agent profiles: write one (e.g. \
-                     agents/{p}.yaml with `planner: {{type: {p}}}`) and name it"
-                )
-            } else {
-                String::new()
-            }
-        ),
-        more: Box::default(),
-    })
-}
-
 fn absolute_profile(p: &str) -> String {
     let looks_like_path = p.ends_with(".yaml") || p.contains('/');
     if !looks_like_path {

@@ -250,6 +250,32 @@ pub fn linked_planner_types() -> &'static [&'static str] {
     })
 }
 
+/// The config a linked planner type reads from `{type: NAME}` alone (its defaults), or
+/// `None` when the type has required parameters or is not linked.
+pub fn linked_default_config(name: &str) -> Option<Box<dyn PlannerConfig>> {
+    serde_json::from_value(serde_json::json!({ "type": name })).ok()
+}
+
+/// The behaviour strategies the linked planner types can switch off (for ablations), each
+/// once, in the order the types (sorted) list them. Fixed at link time, like the types.
+pub fn linked_strategies() -> &'static [&'static str] {
+    static STRATEGIES: std::sync::OnceLock<Vec<&'static str>> = std::sync::OnceLock::new();
+    STRATEGIES.get_or_init(|| {
+        let mut out: Vec<&'static str> = Vec::new();
+        for config in linked_planner_types()
+            .iter()
+            .filter_map(|n| linked_default_config(n))
+        {
+            for s in config.strategies() {
+                if !out.contains(s) {
+                    out.push(s);
+                }
+            }
+        }
+        out
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -21,6 +21,33 @@ pub struct SceneError {
 }
 
 impl SceneError {
+    /// An error at `path` of `file` (a file, `builtin:NAME`, or a command-line option) whose
+    /// line and column are unknown.
+    pub fn unlocated(
+        file: impl Into<String>,
+        path: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        Self::located(file, None, path, message)
+    }
+
+    /// An error at `path` of `file`, at `(line, column)` when known.
+    pub fn located(
+        file: impl Into<String>,
+        at: Option<(u64, u64)>,
+        path: impl Into<String>,
+        message: impl Into<String>,
+    ) -> SceneError {
+        SceneError {
+            file: file.into(),
+            line: at.map(|a| a.0),
+            column: at.map(|a| a.1),
+            path: path.into(),
+            message: message.into(),
+            more: Box::default(),
+        }
+    }
+
     /// The first error of `errors` with the others as [`SceneError::more`]; `None` when
     /// there is none.
     pub fn collect(errors: Vec<SceneError>) -> Option<SceneError> {

@@ -68,13 +68,12 @@ pub struct SceneFile {
 impl SceneFile {
     /// The file as YAML (what `ipgsim sample` writes); reading it back gives the same scene.
     pub fn to_yaml(&self) -> Result<String, SceneError> {
-        yaml::to_string(self).map_err(|message| SceneError {
-            file: self.name.clone(),
-            line: None,
-            column: None,
-            path: String::new(),
-            message: format!("cannot write the scene as YAML: {message}"),
-            more: Box::default(),
+        yaml::to_string(self).map_err(|message| {
+            SceneError::unlocated(
+                &self.name,
+                "",
+                format!("cannot write the scene as YAML: {message}"),
+            )
         })
     }
 }

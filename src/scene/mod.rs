@@ -104,23 +104,17 @@ impl Scene {
                 return Self::from_yaml_with(text, &format!("builtin:{stem}"), None, registry);
             }
         }
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-            file: path_or_name.to_string(),
-            line: None,
-            column: None,
-            path: String::new(),
-            message: format!(
-                "cannot read the scene file: {e}{}",
-                if path.is_file() {
-                    String::new()
-                } else {
-                    format!(
-                        "; built-in scenes: {}",
-                        builtin::scenario_names().join(", ")
-                    )
-                }
-            ),
-            more: Box::default(),
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            let builtins = if path.is_file() {
+                String::new()
+            } else {
+                format!(
+                    "; built-in scenes: {}",
+                    builtin::scenario_names().join(", ")
+                )
+            };
+            let message = format!("cannot read the scene file: {e}{builtins}");
+            SceneError::unlocated(path_or_name, "", message)
         })?;
         Self::from_yaml_with(&text, path_or_name, path.parent(), registry)
     }
@@ -175,14 +169,7 @@ impl Scene {
     /// Replaces `max_steps` (of the scene and of its file); `steps` must be at least 1.
     pub fn set_max_steps(&mut self, steps: u64) -> Result<(), SceneError> {
         if steps == 0 {
-            return Err(SceneError {
-                file: "--steps".into(),
-                line: None,
-                column: None,
-                path: String::new(),
-                message: "must be at least 1".into(),
-                more: Box::default(),
-            });
+            return Err(SceneError::unlocated("--steps", "", "must be at least 1"));
         }
         self.settings.max_steps = steps;
         self.file.max_steps = steps;
@@ -221,17 +208,13 @@ impl Scene {
                     seed: agent_seed(self.seed, a.spec.id),
                     perception: a.spec.perception,
                 };
-                a.planner.build(&ctx).map_err(|e| SceneError {
-                    file: self.source.clone(),
-                    line: None,
-                    column: None,
+                a.planner.build(&ctx).map_err(|e| {
                     // A plugin's config error has no field: it points at the planner.
-                    path: match e.field.as_str() {
+                    let path = match e.field.as_str() {
                         "" => format!("agents[{}].planner", a.spec.id),
                         f => format!("agents[{}].planner.{f}", a.spec.id),
-                    },
-                    message: e.message,
-                    more: Box::default(),
+                    };
+                    SceneError::unlocated(&self.source, path, e.message)
                 })
             })
             .collect()
@@ -247,27 +230,13 @@ impl Scene {
             self.agents.iter().map(|a| a.start).collect(),
             planners,
         )
-        .map_err(|e| SceneError {
-            file: self.source.clone(),
-            line: None,
-            column: None,
-            path: String::new(),
-            message: e.to_string(),
-            more: Box::default(),
-        })
+        .map_err(|e| SceneError::unlocated(&self.source, "", e.to_string()))
     }
 }
 
 /// The linked planner types and the plugins of `IPGSIM_PLUGIN_PATH`.
 fn env_registry() -> Result<Registry, SceneError> {
-    Registry::from_env().map_err(|e| SceneError {
-        file: "IPGSIM_PLUGIN_PATH".to_string(),
-        line: None,
-        column: None,
-        path: String::new(),
-        message: e.to_string(),
-        more: Box::default(),
-    })
+    Registry::from_env().map_err(|e| SceneError::unlocated("IPGSIM_PLUGIN_PATH", "", e.to_string()))
 }
 
 /// `registry` with the scene's `plugins:` (relative to `dir`) loaded, so that their
@@ -295,15 +264,7 @@ fn with_scene_plugins(
         };
         registry.load_plugin(&p).map_err(|e| {
             let path = format!("plugins[{k}]");
-            let loc = list.spans.locate(&path);
-            SceneError {
-                file: origin.to_string(),
-                line: loc.map(|l| l.0),
-                column: loc.map(|l| l.1),
-                path,
-                message: e.to_string(),
-                more: Box::default(),
-            }
+            SceneError::located(origin, list.spans.locate(&path), path, e.to_string())
         })?;
     }
     Ok(registry)

@@ -118,19 +118,7 @@ impl Resolver<'_> {
         let parsed = yaml::parse::<Profile>(&src, &text)?;
         let p = parsed.value;
         let perr = |field: &str, msg: String| {
-            let (line, column) = parsed
-                .spans
-                .locate(field)
-                .map(|(l, c)| (Some(l), Some(c)))
-                .unwrap_or((None, None));
-            SceneError {
-                file: src.clone(),
-                line,
-                column,
-                path: field.to_string(),
-                message: msg,
-                more: Box::default(),
-            }
+            SceneError::located(src.clone(), parsed.spans.locate(field), field, msg)
         };
         if !(p.radius > 0.0) {
             return Err(perr("radius", format!("must be > 0 (got {})", p.radius)));

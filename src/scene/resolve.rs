@@ -26,19 +26,7 @@ pub(super) struct Resolver<'a> {
 impl Resolver<'_> {
     pub(super) fn err(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
         let path = path.into();
-        let (line, column) = self
-            .spans
-            .locate(&path)
-            .map(|(l, c)| (Some(l), Some(c)))
-            .unwrap_or((None, None));
-        SceneError {
-            file: self.origin.to_string(),
-            line,
-            column,
-            path,
-            message: message.into(),
-            more: Box::default(),
-        }
+        SceneError::located(self.origin, self.spans.locate(&path), path, message)
     }
 
     pub(super) fn positive(&self, path: &str, v: f64) -> Result<(), SceneError> {
@@ -257,16 +245,8 @@ impl Resolver<'_> {
                 // The planner came from a profile: point at the profile.
                 Some(profile) => {
                     let (_, src, spans) = &self.profiles[profile];
-                    let path = in_profile;
-                    let loc = spans.locate(&path);
-                    SceneError {
-                        file: src.clone(),
-                        line: loc.map(|l| l.0),
-                        column: loc.map(|l| l.1),
-                        path,
-                        message: format!("{} (used by agents[{i}])", e.message),
-                        more: Box::default(),
-                    }
+                    let message = format!("{} (used by agents[{i}])", e.message);
+                    SceneError::located(src, spans.locate(&in_profile), in_profile, message)
                 }
                 None => self.err(e.path.clone(), e.message),
             }

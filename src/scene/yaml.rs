@@ -39,19 +39,10 @@ fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneEr
         })
     });
     result.map_err(|e| {
-        let (line, column) = e
-            .location()
-            .map(|l| (Some(l.line()), Some(l.column())))
-            .unwrap_or((None, None));
+        let at = e.location().map(|l| (l.line(), l.column()));
         let path = clean_path(&path);
-        SceneError {
-            file: file.to_string(),
-            line,
-            column,
-            message: describe(&path, &e.without_snippet().to_string()),
-            path,
-            more: Box::default(),
-        }
+        let message = describe(&path, &e.without_snippet().to_string());
+        SceneError::located(file, at, path, message)
     })
 }
 

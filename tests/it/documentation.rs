@@ -37,7 +37,7 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<String>) {
 }
 
 fn default_config(ty: &str) -> Box<dyn PlannerConfig> {
-    serde_json::from_value(serde_json::json!({ "type": ty })).unwrap()
+    ipgsim::planner::linked_default_config(ty).unwrap()
 }
 
 #[test]
