@@ -304,26 +304,7 @@ pub fn sample(
     out: Option<&Path>,
 ) -> Result<String, AppError> {
     let s = load_scene(registry, Some(scene), None, steps)?;
-    let file = crate::eval::sample(&s, spec, seed)?;
-    // Checked like any scene file before it is handed out.
-    s.variant(&file, &format!("{}#seed{seed}", s.source))?;
-    let yaml = format!(
-        "# Sampled by ipgsim {}: ipgsim sample {scene} --seed {seed}{}{}{}\n{}",
-        env!("CARGO_PKG_VERSION"),
-        if spec.mix.is_empty() {
-            String::new()
-        } else {
-            format!(" --mix {}", spec.mix.join(","))
-        },
-        spec.agents
-            .map(|n| format!(" --agents {n}"))
-            .unwrap_or_default(),
-        spec.ablate
-            .iter()
-            .map(|a| format!(" --ablate {a}"))
-            .collect::<String>(),
-        file.to_yaml()?
-    );
+    let yaml = crate::eval::sample::sampled_yaml(&s, scene, spec, seed)?;
     if let Some(p) = out {
         write_atomic(p, yaml.as_bytes()).map_err(io(p))?;
     }

@@ -40,6 +40,7 @@ pub mod fsio;
 pub mod geometry;
 pub mod ilqr;
 pub mod ipg;
+pub mod learn;
 pub mod map;
 pub mod orca;
 pub mod output;

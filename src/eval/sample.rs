@@ -176,6 +176,34 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
     Ok(file)
 }
 
+/// `ipgsim sample`'s output: the scene YAML of sample `seed` of `scene` (named `name` on
+/// the command line), headed by a comment with the command that makes it, and checked
+/// like any scene file before it is handed out.
+pub fn sampled_yaml(
+    scene: &Scene,
+    name: &str,
+    spec: &SampleSpec,
+    seed: u64,
+) -> Result<String, SceneError> {
+    let file = sample(scene, spec, seed)?;
+    scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
+    let mut command = format!("ipgsim sample {name} --seed {seed}");
+    if !spec.mix.is_empty() {
+        command += &format!(" --mix {}", spec.mix.join(","));
+    }
+    if let Some(n) = spec.agents {
+        command += &format!(" --agents {n}");
+    }
+    for a in &spec.ablate {
+        command += &format!(" --ablate {a}");
+    }
+    Ok(format!(
+        "# Sampled by ipgsim {}: {command}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        file.to_yaml()?
+    ))
+}
+
 /// Where a configuration did not fit: (agent, `start` or `goal`, zone, radius).
 type NoRoom = (usize, &'static str, String, f64);
 

@@ -13,7 +13,7 @@ const LAYERS: &[&[&str]] = &[
     &["sim"],
     &["scene"],
     &["eval"],
-    &["output"],
+    &["output", "learn"],
     &["app"],
 ];
 

@@ -1,0 +1,128 @@
+//! `ipgsim.evaluate`: the CLI's `ipgsim eval`, with the same files and summaries.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::errors;
+
+fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+    threads
+        .map(|t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("threads: {e}")))
+        })
+        .transpose()
+}
+
+/// `ipgsim eval`: runs every mix (and each ablation) on every seed of `seeds` (a range
+/// or `(start, stop)`), appending to `out/episodes.jsonl` (episodes already there are
+/// skipped, as the CLI resumes) and writing `summary.md`, `summary.csv` and
+/// `summary.svg`. `mixes`: one entry per variant, each a comma-separated string or a
+/// list of profiles (empty: the scene's own agents); `progress`: called as
+/// `progress(done, total)` after each episode. Returns `ran`, `resumed`, `summary` (one
+/// dict per variant) and `markdown`.
+#[pyfunction]
+#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = (0, 20), ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    scene: String,
+    out: PathBuf,
+    mixes: Vec<Bound<'py, PyAny>>,
+    agents: Option<usize>,
+    seeds: (u64, u64),
+    ablate: Vec<String>,
+    steps: Option<u64>,
+    solo: bool,
+    threads: Option<usize>,
+    plugins: Vec<String>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut parsed = Vec::new();
+    for m in &mixes {
+        let profiles: Vec<String> = match m.extract::<String>() {
+            Ok(s) => s
+                .split(',')
+                .map(|p| p.trim().to_string())
+                .filter(|p| !p.is_empty())
+                .collect(),
+            Err(_) => m.extract::<Vec<String>>().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(
+                    "mixes: each entry is a comma-separated string or a list of profile names",
+                )
+            })?,
+        };
+        parsed.push(profiles);
+    }
+    if seeds.0 >= seeds.1 {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "seeds: the range {}..{} is empty",
+            seeds.0, seeds.1
+        )));
+    }
+    let registry = crate::scene::registry(&plugins)?;
+    let opts = ipgsim::eval::EvalOptions {
+        scene,
+        mixes: parsed,
+        agents,
+        seeds: seeds.0..seeds.1,
+        out,
+        ablate,
+        steps,
+        solo,
+        registry: Some(registry),
+        progress: progress.map(|cb| {
+            ipgsim::eval::ProgressObserver::new(move |p| {
+                Python::attach(|py| {
+                    if let Err(e) = cb.call1(py, (p.done, p.total)) {
+                        e.print(py);
+                    }
+                });
+            })
+        }),
+        ..Default::default()
+    };
+    let pool = pool(threads)?;
+    let report = py.detach(|| match &pool {
+        Some(p) => p.install(|| ipgsim::eval::evaluate(&opts)),
+        None => ipgsim::eval::evaluate(&opts),
+    });
+    let report = report.map_err(|e| match e {
+        ipgsim::eval::EvalError::BadInput(s) => errors::scene(s),
+        other => errors::EvalError::new_err(other.to_string()),
+    })?;
+    let d = PyDict::new(py);
+    d.set_item("ran", report.ran)?;
+    d.set_item("resumed", report.resumed)?;
+    let rows = PyList::empty(py);
+    for v in &report.summary {
+        let r = PyDict::new(py);
+        r.set_item("variant", &v.variant)?;
+        r.set_item("episodes", v.episodes)?;
+        r.set_item("success", v.success)?;
+        r.set_item("collision", v.collision)?;
+        r.set_item("timeout", v.timeout)?;
+        r.set_item("agents", v.agents)?;
+        r.set_item("agents_reached", v.agents_reached)?;
+        r.set_item("success_rate", v.rate(v.success))?;
+        r.set_item("success_interval", v.interval(v.success))?;
+        let m = PyDict::new(py);
+        for ((name, unit, _), s) in ipgsim::eval::summary::METRICS.iter().zip(&v.metrics) {
+            let e = PyDict::new(py);
+            e.set_item("n", s.n)?;
+            e.set_item("mean", s.mean)?;
+            e.set_item("std", s.std)?;
+            e.set_item("unit", *unit)?;
+            m.set_item(*name, e)?;
+        }
+        r.set_item("metrics", m)?;
+        rows.append(r)?;
+    }
+    d.set_item("summary", rows)?;
+    d.set_item("markdown", report.markdown)?;
+    Ok(d)
+}
