@@ -173,16 +173,25 @@ fn grid_route(
     let grid = Grid::new(*b, cell);
     let center = |i: usize| grid.center(i);
     let index = |p: Vec2| grid.index(p);
-    let free: Vec<bool> = (0..grid.len())
-        .map(|i| clearance(map, center(i)) >= c)
-        .collect();
+    // Which cells keep `c`, found as the search reaches them (0: not yet known, 1: free,
+    // 2: blocked): A* looks at a fraction of the grid, and the clearance of a cell is
+    // the search's main cost.
+    let free: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
+    let is_free = |i: usize| match free[i].get() {
+        0 => {
+            let f = clearance(map, center(i)) >= c;
+            free[i].set(if f { 1 } else { 2 });
+            f
+        }
+        k => k == 1,
+    };
     let coarse = cell > 0.5 * c;
     let (s, g) = (index(start), index(goal));
     if s == g {
         return Some(vec![goal]);
     }
     // The start and goal cells may sit closer to a wall than `c`: connect them anyway.
-    let passable = |i: usize| free[i] || i == s || i == g;
+    let passable = |i: usize| i == s || i == g || is_free(i);
     let h = |i: usize| {
         let d = center(i) - center(g);
         let (dx, dy) = (d.x.abs(), d.y.abs());
