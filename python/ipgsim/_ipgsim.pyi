@@ -13,7 +13,6 @@ from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
-from typing_extensions import disjoint_base
 
 __all__ = [
     "BatchCore",
@@ -42,7 +41,6 @@ class EvalError(RuntimeError):
     """An evaluation could not run or write its results."""
 
 @final
-@disjoint_base
 class Scene:
     """A scene: map, zones, agents and settings, checked on loading."""
 
@@ -108,7 +106,6 @@ _Outcome = Literal["reached", "collided", "timeout"]
 _EndReason = Literal["all_done", "collision", "planner_error", "max_steps"]
 
 @final
-@disjoint_base
 class Simulation:
     """A running episode of a scene. States and velocities come out as numpy arrays; the
     GIL is released while it steps."""
@@ -181,7 +178,6 @@ class Simulation:
         before the first step."""
 
 @final
-@disjoint_base
 class BatchCore:
     """``num_envs`` learning environments of one configuration (the Rust half of
     ``ipgsim.envs.NavigationVectorEnv``, ``NavigationEnv`` and ``NavigationParallelEnv``)."""

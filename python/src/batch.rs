@@ -276,6 +276,12 @@ impl BatchCore {
             )?;
             d.set_item("steps", sim.world().step)?;
             d.set_item("done", env.is_done())?;
+            d.set_item(
+                "outcomes",
+                (0..scene.agents.len())
+                    .map(|k| crate::simulation::outcome_name(sim.outcome(ipgsim::AgentId(k))))
+                    .collect::<Vec<_>>(),
+            )?;
             d.set_item("status", json_to_py(py, &sim.world().status)?)?;
         }
         Ok(d)

@@ -5,13 +5,13 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 create_exception!(
-    _ipgsim,
+    ipgsim,
     SceneError,
     PyValueError,
     "A scene, profile or sampled configuration is wrong; the message gives file:line:column, the field and what is allowed."
 );
 create_exception!(
-    _ipgsim,
+    ipgsim,
     EvalError,
     PyRuntimeError,
     "An evaluation could not run or write its results."

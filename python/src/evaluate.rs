@@ -26,7 +26,7 @@ fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
 /// `progress(done, total)` after each episode. Returns `ran`, `resumed`, `summary` (one
 /// dict per variant) and `markdown`.
 #[pyfunction]
-#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = (0, 20), ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None))]
+#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = None, ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -34,7 +34,7 @@ pub fn evaluate<'py>(
     out: PathBuf,
     mixes: Vec<Bound<'py, PyAny>>,
     agents: Option<usize>,
-    seeds: (u64, u64),
+    seeds: Option<Bound<'py, PyAny>>,
     ablate: Vec<String>,
     steps: Option<u64>,
     solo: bool,
@@ -58,6 +58,34 @@ pub fn evaluate<'py>(
         };
         parsed.push(profiles);
     }
+    let seeds: (u64, u64) = match seeds {
+        None => (0, 20),
+        Some(s) => match s.extract::<(u64, u64)>() {
+            Ok(t) => t,
+            Err(_) => {
+                let bad = || {
+                    pyo3::exceptions::PyTypeError::new_err(
+                        "seeds: a range of step 1 (range(0, 20)) or a (start, stop) pair of non-negative ints",
+                    )
+                };
+                if s.getattr("step")
+                    .and_then(|x| x.extract::<i64>())
+                    .map_err(|_| bad())?
+                    != 1
+                {
+                    return Err(bad());
+                }
+                (
+                    s.getattr("start")
+                        .and_then(|x| x.extract())
+                        .map_err(|_| bad())?,
+                    s.getattr("stop")
+                        .and_then(|x| x.extract())
+                        .map_err(|_| bad())?,
+                )
+            }
+        },
+    };
     if seeds.0 >= seeds.1 {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
             "seeds: the range {}..{} is empty",

@@ -52,7 +52,7 @@ impl Simulation {
     }
 }
 
-fn outcome_name(o: ipgsim::sim::Outcome) -> &'static str {
+pub(crate) fn outcome_name(o: ipgsim::sim::Outcome) -> &'static str {
     match o {
         ipgsim::sim::Outcome::Reached => "reached",
         ipgsim::sim::Outcome::Collided => "collided",

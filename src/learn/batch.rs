@@ -203,6 +203,16 @@ impl BatchEnv {
                 "buffers of the wrong size for {n} environments"
             )));
         }
+        if self.autoreset == Autoreset::Disabled
+            && let Some(i) = self.envs.iter().position(|e| e.is_done())
+        {
+            // Refused before any environment moves, so that no step is half taken.
+            return Err(EnvError::NeedsReset(if i == 0 {
+                "environment 0's episode is over and autoreset is disabled: reset it first"
+            } else {
+                "an environment's episode is over and autoreset is disabled: reset it first"
+            }));
+        }
         let autoreset = self.autoreset;
         let BatchBuffers {
             obs,
@@ -243,12 +253,11 @@ impl BatchEnv {
                         te.fill(false);
                         tr.fill(false);
                         tm.fill(0.0);
+                        // The new episode's distances (the observation's ego feature 6).
+                        for j in 0..l {
+                            tm[j * TERMS.len() + 5] = f64::from(o[j * dim + 6]);
+                        }
                         return Ok(());
-                    }
-                    if autoreset == Autoreset::Disabled && env.is_done() {
-                        return Err(EnvError::NeedsReset(
-                            "an environment's episode is over and autoreset is disabled: reset it first",
-                        ));
                     }
                     env.step(a, o, steps)?;
                     for (j, s) in steps.iter().enumerate() {

@@ -95,6 +95,7 @@ impl NavigationEnv {
     /// An environment for `config`, with the linked planner types and the plugins of
     /// `IPGSIM_PLUGIN_PATH` and `config.plugins`.
     pub fn new(config: EnvConfig) -> Result<Self, EnvError> {
+        config.validate()?;
         let mut registry = Registry::from_env()
             .map_err(|e| SceneError::unlocated("IPGSIM_PLUGIN_PATH", "", e.to_string()))?;
         for (k, p) in config.plugins.iter().enumerate() {

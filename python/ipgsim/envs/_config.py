@@ -39,6 +39,17 @@ def env_config(
         scene = str(scene)
     if frame not in ("world", "ego"):
         raise ValueError(f"frame: `{frame}` is not one of world, ego")
+    reward = dict(reward or {})
+    for key, value in reward.items():
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"reward.{key}: must be a number (got {value!r})")
+        if not np.isfinite(value):
+            raise ValueError(f"reward.{key}: must be a finite number (got {value!r})")
+        reward[key] = float(value)
+    if max_steps is not None and int(max_steps) < 1:
+        raise ValueError(f"max_steps: must be at least 1 (got {max_steps})")
     cfg = {
         "scene": scene,
         "sample": bool(sample),
@@ -55,7 +66,7 @@ def env_config(
             "boundary": bool(boundary),
             "obstacles": bool(obstacles),
         },
-        "reward": dict(reward or {}),
+        "reward": reward,
     }
     return json.dumps(cfg)
 

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import functools
 from typing import Any, Optional
 
 import numpy as np
@@ -52,11 +51,9 @@ class NavigationParallelEnv(ParallelEnv):
         self._act_space = _config.action_space(self._core)
         self._rng: Optional[np.random.Generator] = None
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
         return self._obs_space
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent):
         return self._act_space
 
@@ -116,9 +113,12 @@ class NavigationParallelEnv(ParallelEnv):
                 "reward_terms": {k: float(t[m]) for m, k in enumerate(_config.TERM_NAMES)},
                 "distance": float(t[5]),
             }
+            if terms_out[name] or truncs[name]:
+                # Its own outcome on the step it leaves, whether or not others go on.
+                ep = self._core.episode(0)
+                infos[name]["outcome"] = ep["outcomes"][ep["learners"][j]]
             if summary is not None:
                 infos[name]["episode"] = summary
-                infos[name]["outcome"] = summary["learners"][j]
         self.agents = [a for a in live if not (terms_out[a] or truncs[a])]
         return observations, rewards, terms_out, truncs, infos
 

@@ -26,12 +26,16 @@ _MODES = {
 }
 
 
+_BY_NAME = {name: mode for mode, name in _MODES.items()}
+
+
 class NavigationVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`ipgsim.envs.NavigationEnv` stepped together.
 
     Environment ``i`` reset with ``seed`` is the single environment reset with ``seed +
     i``, step for step (tests check this bit for bit). Extra arguments: ``autoreset_mode``
-    (``NEXT_STEP``, Gymnasium's default, ``SAME_STEP`` or ``DISABLED``), ``threads``
+    (``NEXT_STEP``, Gymnasium's default, ``SAME_STEP`` or ``DISABLED``, or their names
+    ``"next_step"``, ``"same_step"``, ``"disabled"``), ``threads``
     (default: all cores) and ``copy`` (return fresh arrays, default True; False returns
     the internal buffers, overwritten by the next step).
     """
@@ -55,6 +59,8 @@ class NavigationVectorEnv(VectorEnv):
             raise ValueError("NavigationVectorEnv has one learner per environment")
         if max_episode_steps is not None and kwargs.get("max_steps") is None:
             kwargs["max_steps"] = max_episode_steps
+        if isinstance(autoreset_mode, str) and autoreset_mode.lower() in _BY_NAME:
+            autoreset_mode = _BY_NAME[autoreset_mode.lower()]
         mode = AutoresetMode(autoreset_mode)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: `{render_mode}` is not one of rgb_array (or None)")
@@ -95,14 +101,15 @@ class NavigationVectorEnv(VectorEnv):
     def reset(self, *, seed=None, options: Optional[dict] = None):
         """Resets every environment (or those of ``options["reset_mask"]``); environment
         ``i`` with ``seed + i`` when ``seed`` is an int, or ``seed[i]`` for a list."""
-        super().reset(seed=seed)
+        listed = isinstance(seed, (list, tuple, np.ndarray))
+        super().reset(seed=None if listed else seed)
         mask = None
         if options and "reset_mask" in options:
             mask = np.ascontiguousarray(options["reset_mask"], dtype=bool)
             if mask.shape != (self.num_envs,):
                 raise ValueError(f"reset_mask: expected shape ({self.num_envs},), got {mask.shape}")
         seeds = None
-        if isinstance(seed, (list, tuple, np.ndarray)):
+        if listed:
             seeds = [None if s is None else int(s) for s in seed]
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
