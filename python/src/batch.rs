@@ -251,13 +251,10 @@ impl BatchCore {
             )?;
             d.set_item("learners", env.learner_agents().to_vec())?;
             d.set_item("learners_done", env.learners_done().to_vec())?;
-            let rows: Vec<Vec<f64>> = sim
-                .world()
-                .states
-                .iter()
-                .map(|s| vec![s.x, s.y, s.theta, s.v])
-                .collect();
-            d.set_item("states", numpy::PyArray2::from_vec2(py, &rows)?)?;
+            d.set_item(
+                "states",
+                crate::simulation::states_array(py, &sim.world().states)?,
+            )?;
             d.set_item(
                 "radii",
                 scene
@@ -308,6 +305,6 @@ impl BatchCore {
         let pixels = crate::render::frame(scene, sim.world(), env.learner_agents(), width, height)
             .map_err(PyValueError::new_err)?;
         let arr = numpy::PyArray1::from_vec(py, pixels);
-        Ok(arr.reshape([height as usize, width as usize, 3])?)
+        arr.reshape([height as usize, width as usize, 3])
     }
 }

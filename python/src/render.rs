@@ -78,37 +78,16 @@ pub fn frame(
     }
     let obstacle = paint(Color::from_rgba8(90, 90, 90, 255));
     for o in &world.map.obstacles {
-        let path = match o.shape() {
-            Shape::Circle { center, radius } => {
+        let path = match (o.shape(), o.shape().polygon_vertices()) {
+            (Shape::Circle { center, radius }, _) => {
                 let c = px(center[0], center[1]);
                 PathBuilder::from_circle(c.0, c.1, (radius * scale) as f32)
             }
-            Shape::Rectangle {
-                center,
-                size,
-                angle,
-            } => {
-                let (s, c) = angle.sin_cos();
-                let (hw, hh) = (size[0] / 2.0, size[1] / 2.0);
-                let mut pb = PathBuilder::new();
-                for (k, (dx, dy)) in [(-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh)]
-                    .iter()
-                    .enumerate()
-                {
-                    let p = px(center[0] + c * dx - s * dy, center[1] + s * dx + c * dy);
-                    if k == 0 {
-                        pb.move_to(p.0, p.1);
-                    } else {
-                        pb.line_to(p.0, p.1);
-                    }
-                }
-                pb.close();
-                pb.finish()
-            }
-            Shape::Polygon { vertices } => {
+            // Rectangles (any rotation) and polygons by their corners.
+            (_, Some(vertices)) => {
                 let mut pb = PathBuilder::new();
                 for (k, v) in vertices.iter().enumerate() {
-                    let p = px(v[0], v[1]);
+                    let p = px(v.x, v.y);
                     if k == 0 {
                         pb.move_to(p.0, p.1);
                     } else {
@@ -118,6 +97,7 @@ pub fn frame(
                 pb.close();
                 pb.finish()
             }
+            (_, None) => None,
         };
         if let Some(p) = path {
             pm.fill_path(&p, &obstacle, FillRule::Winding, id, None);

@@ -28,6 +28,22 @@ pub(crate) fn json_to_py<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// States as an `(n, 4)` float64 array (`x, y, theta, v`), `(0, 4)` when there are none.
+pub(crate) fn states_array<'py, 'a>(
+    py: Python<'py>,
+    states: impl IntoIterator<Item = &'a ipgsim::State>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = states
+        .into_iter()
+        .map(|s| vec![s.x, s.y, s.theta, s.v])
+        .collect();
+    if rows.is_empty() {
+        Ok(PyArray2::zeros(py, [0, 4], false))
+    } else {
+        Ok(PyArray2::from_vec2(py, &rows)?)
+    }
+}
+
 impl Simulation {
     pub(crate) fn of(scene: &Arc<ipgsim::Scene>) -> PyResult<Self> {
         let sim = scene.simulation().map_err(errors::scene)?;
@@ -125,14 +141,7 @@ impl Simulation {
     /// States, `(n, 4)` float64: `x, y` (m), `theta` (rad), `v` (m/s).
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let sim = self.lock();
-        let rows: Vec<Vec<f64>> = sim
-            .world()
-            .states
-            .iter()
-            .map(|s| vec![s.x, s.y, s.theta, s.v])
-            .collect();
-        Ok(PyArray2::from_vec2(py, &rows)?)
+        states_array(py, &self.lock().world().states)
     }
     /// Velocities, `(n, 2)` float64 (m/s).
     #[getter]
@@ -238,16 +247,7 @@ impl Simulation {
             .observed_agents(id)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let ids = seen.iter().map(|o| o.id.0).collect();
-        let rows: Vec<Vec<f64>> = seen
-            .iter()
-            .map(|o| vec![o.state.x, o.state.y, o.state.theta, o.state.v])
-            .collect();
-        let arr = if rows.is_empty() {
-            numpy::PyArray2::zeros(py, [0, 4], false)
-        } else {
-            PyArray2::from_vec2(py, &rows)?
-        };
-        Ok((ids, arr))
+        Ok((ids, states_array(py, seen.iter().map(|o| &o.state))?))
     }
     /// Agent `i`'s last plan: `control`, planned `trajectory` `(T, 4)`, `predictions`
     /// (agent id -> `(T, 4)`), `diagnostics` and `status`; None before the first step.
@@ -262,21 +262,11 @@ impl Simulation {
             return Ok(None);
         };
         let d = pyo3::types::PyDict::new(py);
-        let rows = |s: &[ipgsim::State]| -> Vec<Vec<f64>> {
-            s.iter().map(|s| vec![s.x, s.y, s.theta, s.v]).collect()
-        };
-        let arr = |r: Vec<Vec<f64>>| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            if r.is_empty() {
-                Ok(numpy::PyArray2::zeros(py, [0, 4], false))
-            } else {
-                Ok(PyArray2::from_vec2(py, &r)?)
-            }
-        };
         d.set_item("control", json_to_py(py, &p.control)?)?;
-        d.set_item("trajectory", arr(rows(&p.trajectory))?)?;
+        d.set_item("trajectory", states_array(py, &p.trajectory)?)?;
         let preds = pyo3::types::PyDict::new(py);
         for pr in &p.predictions {
-            preds.set_item(pr.agent.0, arr(rows(&pr.states))?)?;
+            preds.set_item(pr.agent.0, states_array(py, &pr.states)?)?;
         }
         d.set_item("predictions", preds)?;
         let diag = pyo3::types::PyDict::new(py);

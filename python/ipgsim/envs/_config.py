@@ -116,3 +116,30 @@ def as_actions(action, shape: tuple, what: str = "action") -> np.ndarray:
 
 
 TERM_NAMES = ("goal", "energy", "shaped", "terminal", "collision")
+
+
+class StepBuffers:
+    """The arrays one batched step writes: ``n`` environments of ``l`` learners."""
+
+    def __init__(self, core, n: int, l: int):
+        d, t = core.obs_dim, len(core.terms)
+        self.obs = np.zeros((n, l, d), dtype=np.float32)
+        self.final_obs = np.zeros((n, l, d), dtype=np.float32)
+        self.reward = np.zeros((n, l))
+        self.terminated = np.zeros((n, l), dtype=bool)
+        self.truncated = np.zeros((n, l), dtype=bool)
+        self.terms = np.zeros((n, l, t))
+        self.ended = np.zeros(n, dtype=bool)
+
+    def step(self, core, actions: np.ndarray) -> None:
+        """One step of every environment of ``core`` into these arrays."""
+        core.step(
+            actions,
+            self.obs,
+            self.reward,
+            self.terminated,
+            self.truncated,
+            self.terms,
+            self.final_obs,
+            self.ended,
+        )

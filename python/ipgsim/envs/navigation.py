@@ -119,14 +119,11 @@ class NavigationEnv(gym.Env):
         if self._over:
             raise gym.error.ResetNeeded("the episode is over: call reset before stepping again")
         a = _config.as_actions(action, (1, 1, 2))
-        obs = np.empty((1, 1, self._dim), dtype=np.float32)
-        final = np.empty_like(obs)
-        reward = np.zeros((1, 1))
-        terminated = np.zeros((1, 1), dtype=bool)
-        truncated = np.zeros((1, 1), dtype=bool)
-        terms = np.zeros((1, 1, len(self._core.terms)))
-        ended = np.zeros(1, dtype=bool)
-        self._core.step(a, obs, reward, terminated, truncated, terms, final, ended)
+        # Fresh arrays every step: Gymnasium's checker rejects reused observation buffers.
+        b = _config.StepBuffers(self._core, 1, 1)
+        b.step(self._core, a)
+        obs, reward, terminated, truncated, terms, ended = (
+            b.obs, b.reward, b.terminated, b.truncated, b.terms, b.ended)
         self._steps += 1
         r = float(reward[0, 0])
         self._return += r

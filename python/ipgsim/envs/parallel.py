@@ -90,14 +90,10 @@ class NavigationParallelEnv(ParallelEnv):
         unknown = set(actions) - set(self.possible_agents)
         if unknown:
             raise ValueError(f"bad action: unknown agents {sorted(unknown)}")
-        obs = np.empty((1, self._l, self._dim), dtype=np.float32)
-        final = np.empty_like(obs)
-        reward = np.zeros((1, self._l))
-        terminated = np.zeros((1, self._l), dtype=bool)
-        truncated = np.zeros((1, self._l), dtype=bool)
-        terms = np.zeros((1, self._l, len(self._core.terms)))
-        ended = np.zeros(1, dtype=bool)
-        self._core.step(a, obs, reward, terminated, truncated, terms, final, ended)
+        b = _config.StepBuffers(self._core, 1, self._l)
+        b.step(self._core, a)
+        obs, reward, terminated, truncated, terms, ended = (
+            b.obs, b.reward, b.terminated, b.truncated, b.terms, b.ended)
         summary = self._core.take_summaries()[0] if ended[0] else None
         live = list(self.agents)
         observations, rewards, terms_out, truncs, infos = {}, {}, {}, {}, {}

@@ -38,14 +38,8 @@ class NavigationSB3VecEnv(VecEnv):
         )
         obs_space = _config.observation_space(self._core.layout, "flat")
         super().__init__(int(num_envs), obs_space, _config.action_space(self._core))
-        n, d = self.num_envs, self._core.obs_dim
-        self._obs = np.zeros((n, 1, d), dtype=np.float32)
-        self._final = np.zeros((n, 1, d), dtype=np.float32)
-        self._reward = np.zeros((n, 1))
-        self._terminated = np.zeros((n, 1), dtype=bool)
-        self._truncated = np.zeros((n, 1), dtype=bool)
-        self._terms = np.zeros((n, 1, len(self._core.terms)))
-        self._ended = np.zeros(n, dtype=bool)
+        n = self.num_envs
+        self._buf = _config.StepBuffers(self._core, n, 1)
         self._actions: Optional[np.ndarray] = None
         self._seed: Optional[int] = None
         self._returns = np.zeros(n)
@@ -58,29 +52,21 @@ class NavigationSB3VecEnv(VecEnv):
         if seed is None:
             seed = int(np.random.default_rng().integers(0, 2**62))
         self._seed = None
-        self._core.reset(self._obs, seed=seed)
+        self._core.reset(self._buf.obs, seed=seed)
         self._returns[:] = 0
         self._lengths[:] = 0
-        return self._obs[:, 0].copy()
+        return self._buf.obs[:, 0].copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = _config.as_actions(actions, (self.num_envs, 1, 2), "actions")
 
     def step_wait(self):
-        self._core.step(
-            self._actions,
-            self._obs,
-            self._reward,
-            self._terminated,
-            self._truncated,
-            self._terms,
-            self._final,
-            self._ended,
-        )
-        rewards = self._reward[:, 0]
+        b = self._buf
+        b.step(self._core, self._actions)
+        rewards = b.reward[:, 0]
         self._returns += rewards
         self._lengths += 1
-        dones = self._ended.copy()
+        dones = b.ended.copy()
         infos: list = [{} for _ in range(self.num_envs)]
         if dones.any():
             summaries = self._core.take_summaries()
@@ -88,15 +74,15 @@ class NavigationSB3VecEnv(VecEnv):
                 s = summaries[i]
                 outcome = s["learners"][0] if s else "timeout"
                 infos[i] = {
-                    "terminal_observation": self._final[i, 0].copy(),
-                    "TimeLimit.truncated": bool(self._truncated[i, 0] and not self._terminated[i, 0]),
+                    "terminal_observation": b.final_obs[i, 0].copy(),
+                    "TimeLimit.truncated": bool(b.truncated[i, 0] and not b.terminated[i, 0]),
                     "episode": {"r": float(self._returns[i]), "l": int(self._lengths[i])},
                     "outcome": outcome,
                     "is_success": outcome == "reached",
                 }
                 self._returns[i] = 0
                 self._lengths[i] = 0
-        return self._obs[:, 0].copy(), rewards.astype(np.float32), dones, infos
+        return b.obs[:, 0].copy(), rewards.astype(np.float32), dones, infos
 
     def seed(self, seed: Optional[int] = None) -> Sequence[Optional[int]]:
         self._seed = None if seed is None else int(seed)

@@ -81,14 +81,7 @@ class NavigationVectorEnv(VectorEnv):
         self.single_action_space = _config.action_space(self._core)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        n, d = self.num_envs, self._core.obs_dim
-        self._obs = np.zeros((n, 1, d), dtype=np.float32)
-        self._final = np.zeros((n, 1, d), dtype=np.float32)
-        self._reward = np.zeros((n, 1))
-        self._terminated = np.zeros((n, 1), dtype=bool)
-        self._truncated = np.zeros((n, 1), dtype=bool)
-        self._terms = np.zeros((n, 1, len(self._core.terms)))
-        self._ended = np.zeros(n, dtype=bool)
+        self._buf = _config.StepBuffers(self._core, self.num_envs, 1)
         self._seeded = False
         self._ready = False
 
@@ -117,7 +110,7 @@ class NavigationVectorEnv(VectorEnv):
             seed = int(self.np_random.integers(0, 2**62))
         self._seeded = True
         if seeds is None:
-            episode_seeds = self._core.reset(self._obs, seed=None if seed is None else int(seed), mask=mask)
+            episode_seeds = self._core.reset(self._buf.obs, seed=None if seed is None else int(seed), mask=mask)
         else:
             episode_seeds = [None] * self.num_envs
             for i, s in enumerate(seeds):
@@ -127,39 +120,31 @@ class NavigationVectorEnv(VectorEnv):
                 one[i] = True
                 # Seed s for environment i: base s - i, so that i gets base + i.
                 if s is None:
-                    episode_seeds[i] = self._core.reset(self._obs, seed=None, mask=one)[i]
+                    episode_seeds[i] = self._core.reset(self._buf.obs, seed=None, mask=one)[i]
                 else:
-                    episode_seeds[i] = self._core.reset(self._obs, seed=(s - i) % 2**64, mask=one)[i]
+                    episode_seeds[i] = self._core.reset(self._buf.obs, seed=(s - i) % 2**64, mask=one)[i]
         self._ready = True
         info: dict = {}
         seeds_arr = np.array([-1 if s is None else s for s in episode_seeds], dtype=np.int64)
         info["episode_seed"] = seeds_arr
         info["_episode_seed"] = np.array([s is not None for s in episode_seeds])
-        return self._observations(self._obs), info
+        return self._observations(self._buf.obs), info
 
     def step(self, actions):
         if not self._ready:
             raise gym.error.ResetNeeded("step before reset: call reset first")
         a = _config.as_actions(actions, (self.num_envs, 1, 2), "actions")
-        self._core.step(
-            a,
-            self._obs,
-            self._reward,
-            self._terminated,
-            self._truncated,
-            self._terms,
-            self._final,
-            self._ended,
-        )
+        b = self._buf
+        b.step(self._core, a)
         infos: dict = {}
-        terms = self._terms[:, 0, :]
+        terms = b.terms[:, 0, :]
         infos["reward_terms"] = {name: terms[:, k].copy() for k, name in enumerate(_config.TERM_NAMES)}
         infos["_reward_terms"] = np.ones(self.num_envs, dtype=bool)
         infos["distance"] = terms[:, 5].copy()
         infos["_distance"] = np.ones(self.num_envs, dtype=bool)
-        if self._ended.any():
+        if b.ended.any():
             summaries = self._core.take_summaries()
-            for i in np.flatnonzero(self._ended):
+            for i in np.flatnonzero(b.ended):
                 s = summaries[i]
                 if s is None:
                     continue
@@ -169,15 +154,15 @@ class NavigationVectorEnv(VectorEnv):
                     "is_success": s["learners"][0] == "reached",
                 }
                 if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
-                    row = self._final[i, 0].copy()
+                    row = b.final_obs[i, 0].copy()
                     extra["final_obs"] = row if self._kind == "flat" else _config.split(self._layout, row)
                 infos = self._add_info(infos, extra, int(i))
-        obs = self._observations(self._obs)
+        obs = self._observations(b.obs)
         return (
             obs,
-            self._reward[:, 0].copy(),
-            self._terminated[:, 0].copy(),
-            self._truncated[:, 0].copy(),
+            b.reward[:, 0].copy(),
+            b.terminated[:, 0].copy(),
+            b.truncated[:, 0].copy(),
             infos,
         )
 
