@@ -6,7 +6,7 @@
 //! in one call, in parallel, into caller-owned buffers, with automatic resets. The Python
 //! package (`python/`) builds its Gymnasium and PettingZoo environments on these. Every
 //! episode is a random interactive configuration drawn from the scene's zones with
-//! [`crate::eval::sample`], so `reset(seed)` gives the same episode as `ipgsim sample
+//! [`crate::eval::sample()`], so `reset(seed)` gives the same episode as `ipgsim sample
 //! SCENE --seed SEED --mix LEARNER,OTHERS...`.
 
 mod batch;
