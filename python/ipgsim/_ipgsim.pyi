@@ -172,6 +172,18 @@ class Simulation:
         """What agent ``i`` perceives of the others now (its range, line of sight and rear
         occlusion), nearest first: ``(ids, states)`` with ``states`` ``(m, 4)`` as
         ``states``."""
+    def observation(
+        self,
+        i: int,
+        *,
+        max_agents: Optional[int] = None,
+        frame: str = "world",
+        boundary: bool = True,
+        obstacles: bool = True,
+    ) -> npt.NDArray[np.float32]:
+        """Agent ``i``'s observation as the learning environments encode it (the paper's
+        Appendix C): a flat float32 row of ``ego``, ``agents``, ``agents_mask``,
+        ``boundary`` and ``obstacles``. ``frame``: ``"world"`` or ``"ego"``."""
     def last_plan(self, i: int) -> Optional[Dict[str, Any]]:
         """Agent ``i``'s last plan: ``control``, planned ``trajectory`` ``(T, 4)``,
         ``predictions`` (agent id -> ``(T, 4)``), ``diagnostics`` and ``status``; None
@@ -255,7 +267,7 @@ class BatchCore:
     def episode(self, i: int) -> Dict[str, Any]:
         """Environment ``i``'s running episode: ``seed``, ``scene`` (name), ``names``,
         ``planners``, ``learners`` (agent indices), ``learners_done``, ``states``
-        ``(n, 4)``, ``radii``, ``goals``, ``steps``, ``done``, ``status``."""
+        ``(n, 4)``, ``radii``, ``goals``, ``steps``, ``done``, ``status``, ``outcomes``."""
     def render(self, i: int, width: int = 600, height: int = 400) -> npt.NDArray[np.uint8]:
         """Environment ``i`` drawn as an RGB image ``(height, width, 3)`` uint8."""
 

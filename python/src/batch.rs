@@ -223,7 +223,8 @@ impl BatchCore {
     }
 
     /// Environment `i`'s running episode: `seed`, `scene` (name), `names`, `planners`,
-    /// `learners` (agent indices), `states` `(n, 4)`, `radii`, `goals`, `steps`, `done`.
+    /// `learners` (agent indices), `learners_done`, `states` `(n, 4)`, `radii`, `goals`,
+    /// `steps`, `done`, `status`, `outcomes`.
     fn episode<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
         let inner = self.lock();
         let env = inner

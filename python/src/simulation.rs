@@ -249,6 +249,60 @@ impl Simulation {
         let ids = seen.iter().map(|o| o.id.0).collect();
         Ok((ids, states_array(py, seen.iter().map(|o| &o.state))?))
     }
+    /// Agent `i`'s observation as the learning environments encode it (the paper's
+    /// Appendix C; `docs/learning.md`): a flat float32 row of `ego`, `agents` (`max_agents`
+    /// slots, default every other agent), `agents_mask`, `boundary` and `obstacles`.
+    /// `frame`: `world` or `ego`.
+    #[pyo3(signature = (i, *, max_agents = None, frame = "world", boundary = true, obstacles = true))]
+    fn observation<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+        max_agents: Option<usize>,
+        frame: &str,
+        boundary: bool,
+        obstacles: bool,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let id = self.agent(i)?;
+        let frame = match frame {
+            "world" => ipgsim::learn::Frame::World,
+            "ego" => ipgsim::learn::Frame::Ego,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "frame: `{other}` is not one of world, ego"
+                )));
+            }
+        };
+        let config = ipgsim::learn::ObservationConfig {
+            max_agents,
+            frame,
+            boundary,
+            obstacles,
+        };
+        let sim = self.lock();
+        let w = sim.world();
+        let layout = ipgsim::learn::ObservationLayout::new(
+            &config,
+            w.agents.len() - 1,
+            w.map.obstacles.len(),
+        );
+        let others = sim
+            .observed_agents(id)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut row = vec![0.0f32; layout.dim()];
+        ipgsim::learn::encode(
+            &ipgsim::learn::Observed {
+                state: &w.states[i],
+                goal: &w.agents[i].goal,
+                others: &others,
+                map: &w.map,
+            },
+            &layout,
+            frame,
+            &mut row,
+        );
+        Ok(PyArray1::from_vec(py, row))
+    }
     /// Agent `i`'s last plan: `control`, planned `trajectory` `(T, 4)`, `predictions`
     /// (agent id -> `(T, 4)`), `diagnostics` and `status`; None before the first step.
     fn last_plan<'py>(

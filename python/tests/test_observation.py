@@ -130,3 +130,23 @@ def test_ego_frame_rotates_offsets_into_the_heading():
     # Boundary and obstacle offsets stay along the world axes.
     np.testing.assert_array_equal(pe["boundary"], pw["boundary"])
     np.testing.assert_array_equal(pe["obstacles"], pw["obstacles"])
+
+
+def test_a_simulation_observes_as_the_environment_does():
+    """``Simulation.observation`` encodes what the environment's learner observes."""
+    import gymnasium as gym
+
+    env = gym.make("ipgsim/Navigation-v0", scene="t_intersection", others=["blind", "blind"])
+    obs, _ = env.reset(seed=11)
+    scene = ipgsim.Scene.load("t_intersection").sample(11, mix=["external", "blind", "blind"], agents=3)
+    sim = scene.simulation()
+    np.testing.assert_array_equal(sim.observation(0), obs)
+    for _ in range(5):
+        obs, *_ = env.step(np.array([0.5, 0.1], dtype=np.float32))
+        sim.set_control(0, 0.5, np.float32(0.1).item())
+        sim.step()
+    np.testing.assert_array_equal(sim.observation(0), obs)
+    ego = sim.observation(0, frame="ego", max_agents=1, obstacles=False)
+    assert ego.shape == (7 + 13 + 1 + 4,)
+    with pytest.raises(ValueError, match="frame"):
+        sim.observation(0, frame="sideways")
