@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -102,17 +103,15 @@ def action_space(core) -> spaces.Box:
 
 
 def as_actions(action, shape: tuple, what: str = "action") -> np.ndarray:
-    """Actions as a C-contiguous float64 array of ``shape``, or a clear ValueError."""
+    """Actions as a C-contiguous float64 array of ``shape``, or a clear ValueError. (NaN
+    and infinite entries are refused by the Rust side, before anything moves.)"""
     try:
         a = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError) as e:
         raise ValueError(f"bad {what}: {e}") from None
-    if a.size != int(np.prod(shape)):
+    if a.size != math.prod(shape):
         raise ValueError(f"bad {what}: expected shape {shape}, got shape {a.shape}")
-    a = np.ascontiguousarray(a.reshape(shape))
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"bad {what}: it has NaN or infinite entries ({a.tolist()})")
-    return a
+    return np.ascontiguousarray(a.reshape(shape))
 
 
 TERM_NAMES = ("goal", "energy", "shaped", "terminal", "collision")

@@ -73,6 +73,7 @@ class NavigationEnv(gym.Env):
         self._render_size = tuple(render_size)
         self._window: Optional[HumanWindow] = None
         self._dim = self._core.obs_dim
+        self._buf = _config.StepBuffers(self._core, 1, 1)
         self._seeded = False
         self._ready = False
         self._over = False
@@ -119,18 +120,20 @@ class NavigationEnv(gym.Env):
         if self._over:
             raise gym.error.ResetNeeded("the episode is over: call reset before stepping again")
         a = _config.as_actions(action, (1, 1, 2))
-        # Fresh arrays every step: Gymnasium's checker rejects reused observation buffers.
-        b = _config.StepBuffers(self._core, 1, 1)
+        b = self._buf
+        # A fresh observation array every step (Gymnasium's checker rejects reused
+        # buffers); the other arrays are copied out below.
+        b.obs = np.empty_like(b.obs)
         b.step(self._core, a)
         obs, reward, terminated, truncated, terms, ended = (
             b.obs, b.reward, b.terminated, b.truncated, b.terms, b.ended)
         self._steps += 1
         r = float(reward[0, 0])
         self._return += r
-        t = terms[0, 0]
+        t = terms[0, 0].tolist()
         info = {
-            "reward_terms": {name: float(t[k]) for k, name in enumerate(_config.TERM_NAMES)},
-            "distance": float(t[5]),
+            "reward_terms": dict(zip(_config.TERM_NAMES, t)),
+            "distance": t[5],
             "episode_seed": self._episode_seed,
         }
         if ended[0]:

@@ -43,6 +43,7 @@ class NavigationParallelEnv(ParallelEnv):
         self._layout = self._core.layout
         self._kind = observation
         self._dim = self._core.obs_dim
+        self._buf = _config.StepBuffers(self._core, 1, self._l)
         self.render_mode = render_mode
         self._render_size = tuple(render_size)
         self.possible_agents = [f"learner_{j}" for j in range(self._l)]
@@ -90,7 +91,10 @@ class NavigationParallelEnv(ParallelEnv):
         unknown = set(actions) - set(self.possible_agents)
         if unknown:
             raise ValueError(f"bad action: unknown agents {sorted(unknown)}")
-        b = _config.StepBuffers(self._core, 1, self._l)
+        b = self._buf
+        # A fresh observation array every step (Gymnasium's checker rejects reused
+        # buffers); the other arrays are copied out below.
+        b.obs = np.empty_like(b.obs)
         b.step(self._core, a)
         obs, reward, terminated, truncated, terms, ended = (
             b.obs, b.reward, b.terminated, b.truncated, b.terms, b.ended)
