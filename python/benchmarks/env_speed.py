@@ -4,7 +4,7 @@
 
 Steps ``NavigationVectorEnv`` (and, with ``--envs 1``, also the single ``NavigationEnv``)
 on the T-intersection with random actions, and times the Rust call (``BatchCore.step``)
-apart from the whole ``step``: the difference is what Python adds.
+(and ``BatchCore.reset``) apart from the whole ``step`` (and ``reset``): the difference is what Python adds.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ipgsim.envs import NavigationEnv, NavigationVectorEnv
 
 
 class TimedCore:
-    """Wraps a ``BatchCore`` and adds up the seconds spent in its ``step``."""
+    """Wraps a ``BatchCore`` and adds up the seconds spent in its ``step`` and ``reset``."""
 
     def __init__(self, core):
         self._core = core
@@ -32,6 +32,12 @@ class TimedCore:
         t = time.perf_counter()
         self._core.step(*args)
         self.seconds += time.perf_counter() - t
+
+    def reset(self, *args, **kwargs):
+        t = time.perf_counter()
+        out = self._core.reset(*args, **kwargs)
+        self.seconds += time.perf_counter() - t
+        return out
 
 
 def measure(env, actions, seconds: float, single: bool):
