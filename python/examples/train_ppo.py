@@ -67,6 +67,14 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--threads", type=int, default=1, help="threads of the Rust environments and of torch")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
+        "--fixed",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="train and evaluate on one fixed configuration, sample SEED of the scene (the paper's "
+        "Appendix C example: fixed starts and goals); default: a new random configuration every episode",
+    )
+    p.add_argument(
         "--reward",
         default="{}",
         help='reward parameters as JSON, e.g. \'{"survival_floor": null}\' (default: the environment\'s, the paper\'s)',
@@ -235,8 +243,20 @@ def main(argv=None) -> int:
     from ipgsim.envs.sb3 import NavigationSB3VecEnv
 
     torch.set_num_threads(args.threads)
+    scene, sample = args.scene, True
+    if args.fixed is not None:
+        # The configuration as a scene file whose external agent is the learner; episodes
+        # then differ only in the agents' randomised parameters (the episode seed).
+        scene = os.path.join(args.out, "scene.yaml")
+        ipgsim.sample(args.scene, args.fixed, mix=["external", *args.others], out=scene)
+        sample = False
     env = NavigationSB3VecEnv(
-        num_envs=args.envs, scene=args.scene, others=args.others, threads=args.threads, reward=args.reward
+        num_envs=args.envs,
+        scene=scene,
+        others=args.others,
+        threads=args.threads,
+        reward=args.reward,
+        sample=sample,
     )
     model = PPO("MlpPolicy", env, seed=args.seed, verbose=0)
     rollout = model.n_steps * env.num_envs
@@ -258,7 +278,7 @@ def main(argv=None) -> int:
     seeds = range(args.eval_seed_start, args.eval_seed_start + args.eval_episodes)
 
     def make_env():
-        return NavigationEnv(scene=args.scene, others=args.others, reward=args.reward)
+        return NavigationEnv(scene=scene, others=args.others, reward=args.reward, sample=sample)
 
     trained_eval = evaluate(make_env, lambda obs: model.predict(obs, deterministic=True)[0], seeds, "ppo")
     space = make_env().action_space
@@ -284,6 +304,7 @@ def main(argv=None) -> int:
             "scene": args.scene,
             "others": args.others,
             "reward": args.reward,
+            "fixed_configuration": args.fixed,
             "envs": args.envs,
             "steps_requested": args.steps,
             "seed": args.seed,
