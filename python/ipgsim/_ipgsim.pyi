@@ -299,7 +299,7 @@ def evaluate(
     *,
     mixes: Sequence[Union[str, Sequence[str]]] = ...,
     agents: Optional[int] = None,
-    seeds: Tuple[int, int] = ...,
+    seeds: Optional[Union[Tuple[int, int], range]] = None,
     ablate: Sequence[str] = ...,
     steps: Optional[int] = None,
     solo: bool = True,
@@ -308,7 +308,7 @@ def evaluate(
     progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Dict[str, Any]:
     """``ipgsim eval``: runs every mix (and each ablation) on every seed of ``seeds``
-    (``(start, stop)``), appending to ``out/episodes.jsonl`` (episodes already there are
+    (a step-1 ``range`` or ``(start, stop)``; default ``(0, 20)``), appending to ``out/episodes.jsonl`` (episodes already there are
     skipped, as the CLI resumes) and writing ``summary.md``, ``summary.csv`` and
     ``summary.svg``. ``mixes``: one entry per variant, each a comma-separated string or a
     list of profiles (empty: the scene's own agents); ``progress``: called as
