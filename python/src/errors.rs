@@ -30,6 +30,7 @@ pub fn env(e: ipgsim::learn::EnvError) -> PyErr {
         E::Scene(s) => scene(s),
         E::Config(c) => PyValueError::new_err(c.to_string()),
         E::Action(m) => PyValueError::new_err(format!("bad action: {m}")),
+        E::Buffers(m) => PyValueError::new_err(m),
         E::NeedsReset(m) => PyRuntimeError::new_err(m),
     }
 }

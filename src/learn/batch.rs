@@ -143,7 +143,7 @@ impl BatchEnv {
         let row = self.learners() * self.dim();
         let n = self.len();
         if obs.len() != n * row || mask.is_some_and(|m| m.len() != n) {
-            return Err(EnvError::Action(format!(
+            return Err(EnvError::Buffers(format!(
                 "buffers of the wrong size for {n} environments"
             )));
         }
@@ -199,7 +199,7 @@ impl BatchEnv {
             || out.terms.len() != n * l * TERMS.len()
             || out.ended.len() != n
         {
-            return Err(EnvError::Action(format!(
+            return Err(EnvError::Buffers(format!(
                 "buffers of the wrong size for {n} environments"
             )));
         }

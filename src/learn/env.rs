@@ -30,6 +30,9 @@ pub enum EnvError {
     /// An action has the wrong length or a NaN or infinite entry.
     #[error("bad action: {0}")]
     Action(String),
+    /// Caller-owned buffers of the wrong size for the batch.
+    #[error("{0}")]
+    Buffers(String),
     /// `step` before `reset`, or after the episode ended.
     #[error("{0}")]
     NeedsReset(&'static str),
@@ -364,42 +367,42 @@ impl NavigationEnv {
             )));
         }
         let ep = self.episode.as_ref().expect("episode");
-        let learners = ep.learners.clone();
-        let done = ep.done.clone();
-        let mut controls = Vec::with_capacity(learners.len());
-        let mut prev_d2 = Vec::with_capacity(learners.len());
-        let mut before = Vec::with_capacity(learners.len());
-        for (j, &i) in learners.iter().enumerate() {
-            let c = self.control(i, [actions[2 * j], actions[2 * j + 1]]);
-            let w = ep.sim.world();
-            prev_d2.push((w.states[i].position() - w.agents[i].goal.position()).norm_squared());
-            before.push(ep.sim.outcome(AgentId(i)));
-            controls.push(c);
-        }
+        let n = ep.learners.len();
+        let controls: Vec<Control> = (0..n)
+            .map(|j| self.control(ep.learners[j], [actions[2 * j], actions[2 * j + 1]]))
+            .collect();
+        let w = ep.sim.world();
+        let prev_d2: Vec<f64> = ep
+            .learners
+            .iter()
+            .map(|&i| (w.states[i].position() - w.agents[i].goal.position()).norm_squared())
+            .collect();
         let ep = self.episode.as_mut().expect("episode");
-        for (j, &i) in learners.iter().enumerate() {
-            if !done[j] {
+        for (j, c) in controls.iter().enumerate() {
+            if !ep.done[j] {
                 ep.sim
-                    .set_control(AgentId(i), controls[j])
+                    .set_control(AgentId(ep.learners[j]), *c)
                     .expect("learners are external agents");
             }
         }
         ep.sim.step();
         ep.track.record(&ep.sim);
         let ended = ep.sim.is_done();
-        for (j, &i) in learners.iter().enumerate() {
-            if done[j] {
+        for j in 0..n {
+            if ep.done[j] {
                 out[j] = LearnerStep {
                     terminated: true,
                     ..LearnerStep::default()
                 };
                 continue;
             }
+            let i = ep.learners[j];
             let w = ep.sim.world();
             let d2 = (w.states[i].position() - w.agents[i].goal.position()).norm_squared();
+            // A learner still in its episode had neither reached nor collided before.
             let now = ep.sim.outcome(AgentId(i));
-            let reached = now == Outcome::Reached && before[j] != Outcome::Reached;
-            let collided = now == Outcome::Collided && before[j] != Outcome::Collided;
+            let reached = now == Outcome::Reached;
+            let collided = now == Outcome::Collided;
             let terms = step_reward(
                 &self.config.reward,
                 &StepFacts {
