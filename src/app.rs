@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::builtin;
+use crate::output::replay::{self, FrameRecorder, PlanRecorder, Replay};
 use crate::output::{EpisodeReport, TrajectoryRecorder, render_svg, write_atomic};
 use crate::plugin::PluginError;
 use crate::registry::Registry;
@@ -64,6 +65,9 @@ pub struct RunOptions {
     pub steps: Option<u64>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
+    /// Record every planner's plans, predictions and diagnostics (`plans.safetensors`,
+    /// and in `replay.html`). Off by default.
+    pub record_plans: bool,
 }
 
 /// What `run` produced.
@@ -93,8 +97,9 @@ pub fn load_scene(
     Ok(s)
 }
 
-/// `ipgsim run`: simulates one episode and writes trajectory.csv, episode.json and
-/// trajectory.svg to the output folder.
+/// `ipgsim run`: simulates one episode and writes trajectory.csv, episode.json,
+/// trajectory.svg and replay.html (and plans.safetensors when recording plans) to the
+/// output folder.
 pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError> {
     let scene = load_scene(registry, opts.scene.as_deref(), opts.seed, opts.steps)?;
     let out_dir = opts
@@ -106,6 +111,8 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
 
     let csv_path = out_dir.join("trajectory.csv");
     let mut rec = TrajectoryRecorder::new(Some(&csv_path), &sim).map_err(io(&csv_path))?;
+    let mut frames = FrameRecorder::new(&sim);
+    let mut plans = opts.record_plans.then(|| PlanRecorder::new(&sim));
     let bar = if opts.progress {
         indicatif::ProgressBar::new(scene.settings.max_steps)
     } else {
@@ -116,6 +123,10 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
         bar.set_position(sim.world().step);
         if write_error.is_none() {
             write_error = rec.record(sim).err();
+        }
+        frames.record(sim);
+        if let Some(p) = &mut plans {
+            p.record(sim);
         }
     });
     bar.finish_and_clear();
@@ -131,6 +142,14 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
     let svg_path = out_dir.join("trajectory.svg");
     write_atomic(&svg_path, render_svg(&scene, &report, &paths).as_bytes())
         .map_err(io(&svg_path))?;
+    let plans = plans.map(PlanRecorder::finish);
+    if let Some(log) = &plans {
+        let path = out_dir.join(replay::PLANS_FILE);
+        replay::write_plans(&path, log).map_err(io(&path))?;
+    }
+    let replay = Replay::new(&scene, &report, frames, plans);
+    let html_path = out_dir.join(replay::REPLAY_FILE);
+    write_atomic(&html_path, replay::replay_html(&replay).as_bytes()).map_err(io(&html_path))?;
     Ok(RunResult { report, out_dir })
 }
 

@@ -21,9 +21,17 @@ struct Cli {
     plugins: Vec<PathBuf>,
 }
 
+/// What `run --record` adds to the outputs.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum RecordWhat {
+    /// Every planner's plan, predictions, diagnostics and status at every step.
+    Plans,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate one episode; writes trajectory.csv, episode.json, trajectory.svg.
+    /// Simulate one episode; writes trajectory.csv, episode.json, trajectory.svg and
+    /// replay.html (plus plans.safetensors with --record plans).
     Run {
         /// Scene file or built-in scene name (default: the built-in hallway demo).
         scene: Option<String>,
@@ -39,6 +47,10 @@ enum Command {
         /// Worker threads for planning (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Also record what planners returned each step: `plans` (own plan, predictions
+        /// of others, diagnostics, status) into plans.safetensors and the replay.
+        #[arg(long, value_enum)]
+        record: Vec<RecordWhat>,
     },
     /// Sample a random interactive configuration from a scene's zones; prints the scene.
     Sample {
@@ -141,8 +153,10 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
             seed,
             steps,
             threads,
+            record,
         } => {
             use_threads(threads)?;
+            let record_plans = record.contains(&RecordWhat::Plans);
             let r = app::run(
                 registry,
                 &app::RunOptions {
@@ -151,12 +165,18 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                     seed,
                     steps,
                     progress: true,
+                    record_plans,
                 },
             )?;
             print!("{}", r.report.summary_table());
             println!(
-                "wrote {}/{{trajectory.csv,episode.json,trajectory.svg}}",
-                r.out_dir.display()
+                "wrote {}/{{trajectory.csv,episode.json,trajectory.svg,replay.html{}}}",
+                r.out_dir.display(),
+                if record_plans {
+                    ",plans.safetensors"
+                } else {
+                    ""
+                }
             );
         }
         Command::Sample {

@@ -1,8 +1,9 @@
-//! Episode outputs: trajectory CSV, episode JSON, SVG picture.
+//! Episode outputs: trajectory CSV, episode JSON, SVG picture, replays (`replay/`).
 //!
 //! Every file is written whole or not at all: content goes to a temporary file
 //! beside the target, which is renamed over it only once complete.
 
+pub mod replay;
 mod svg;
 
 pub use crate::fsio::{AtomicFile, write_atomic};
