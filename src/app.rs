@@ -357,3 +357,191 @@ pub fn eval(
     bar.finish_and_clear();
     Ok(r?)
 }
+
+/// Which evaluated episodes keep a replay (`ipgsim eval --replays`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KeepReplays {
+    /// None (the default).
+    #[default]
+    None,
+    /// Episodes that did not end in success (a collision or a timeout).
+    Failures,
+    /// Every episode.
+    All,
+}
+
+/// The replays of an evaluation: `DIR/replays/`.
+pub const REPLAYS_DIR: &str = "replays";
+
+/// What [`eval_replays`] wrote.
+#[derive(Debug, Clone)]
+pub struct ReplaysWritten {
+    /// The replay pages, in summary order.
+    pub pages: Vec<PathBuf>,
+    /// `DIR/replays/index.html`, linking every page.
+    pub index: PathBuf,
+}
+
+fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+            out.push(c);
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    out.trim_matches('_').to_string()
+}
+
+/// Writes a replay (`replay.html`, plans recorded) of each kept episode of an evaluation
+/// into `opts.out/replays/` and an index page linking them. The episodes are simulated
+/// again from their scene and seed (evaluation is deterministic, so each replay is the
+/// recorded episode; a replay whose step count differs from its record is an error).
+pub fn eval_replays(
+    opts: &crate::eval::EvalOptions,
+    records: &[crate::eval::EpisodeRecord],
+    keep: KeepReplays,
+) -> Result<Option<ReplaysWritten>, AppError> {
+    use rayon::prelude::*;
+    let kept: Vec<&crate::eval::EpisodeRecord> = records
+        .iter()
+        .filter(|r| match keep {
+            KeepReplays::None => false,
+            KeepReplays::Failures => r.outcome != crate::eval::EpisodeOutcome::Success,
+            KeepReplays::All => true,
+        })
+        .collect();
+    if keep == KeepReplays::None {
+        return Ok(None);
+    }
+    let registry = match &opts.registry {
+        Some(r) => r.clone(),
+        None => Registry::from_env()?,
+    };
+    let scene = load_scene(&registry, Some(&opts.scene), None, opts.steps)?;
+    let specs = crate::eval::variants(opts);
+    let dir = opts.out.join(REPLAYS_DIR);
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let pages: Vec<PathBuf> = kept
+        .par_iter()
+        .map(|r| -> Result<PathBuf, AppError> {
+            let spec = specs
+                .iter()
+                .find(|s| s.label() == r.variant)
+                .expect("records are of these variants");
+            let concrete = crate::eval::episode_scene(&scene, spec, r.seed)?;
+            let mut sim = concrete.simulation()?;
+            let mut frames = FrameRecorder::new(&sim);
+            let mut plans = PlanRecorder::new(&sim);
+            sim.run(|s| {
+                frames.record(s);
+                plans.record(s);
+            });
+            let path = dir.join(format!("{}-seed{}.html", slug(&r.variant), r.seed));
+            if sim.world().step != r.steps {
+                return Err(io(&path)(std::io::Error::other(format!(
+                    "episode `{}` seed {} ran {} steps again but {} in episodes.jsonl",
+                    r.variant,
+                    r.seed,
+                    sim.world().step,
+                    r.steps
+                ))));
+            }
+            let report = EpisodeReport::new(&concrete, &sim);
+            let replay = Replay::new(&concrete, &report, frames, Some(plans.finish()));
+            write_atomic(&path, replay::replay_html(&replay).as_bytes()).map_err(io(&path))?;
+            Ok(path)
+        })
+        .collect::<Result<_, _>>()?;
+    let index = dir.join("index.html");
+    write_atomic(&index, replay_index(&scene.name, &kept, &pages).as_bytes())
+        .map_err(io(&index))?;
+    Ok(Some(ReplaysWritten { pages, index }))
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The index page of an evaluation's replays: one row per kept episode.
+fn replay_index(scene: &str, kept: &[&crate::eval::EpisodeRecord], pages: &[PathBuf]) -> String {
+    let mut rows = String::new();
+    for (r, p) in kept.iter().zip(pages) {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        let outcome = format!("{:?}", r.outcome).to_lowercase();
+        rows += &format!(
+            "<tr class=\"{outcome}\"><td>{}</td><td>{}</td><td>{outcome}</td><td>{}</td><td>{}</td><td><a href=\"{}\">replay</a></td></tr>\n",
+            html_escape(&r.variant),
+            r.seed,
+            r.steps,
+            html_escape(r.end_reason.name()),
+            html_escape(name)
+        );
+    }
+    format!(
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{title} - ipgsim replays</title>\n\
+<style>body{{font:14px system-ui,sans-serif;margin:2em;color:#222}}table{{border-collapse:collapse}}\
+td,th{{padding:4px 12px;border-bottom:1px solid #ddd;text-align:left}}tr.collision td:nth-child(3){{color:#d62728}}\
+tr.timeout td:nth-child(3){{color:#b8860b}}tr.success td:nth-child(3){{color:#2ca02c}}</style></head>\n\
+<body><h1>{title}: {n} replays</h1>\n<table><thead><tr><th>variant</th><th>seed</th><th>outcome</th><th>steps</th><th>end</th><th></th></tr></thead>\n<tbody>\n{rows}</tbody></table>\n\
+<p>Each replay shows the episode again, with every planner's plans and predictions. Written by <code>ipgsim eval --replays</code>.</p></body></html>\n",
+        title = html_escape(scene),
+        n = kept.len()
+    )
+}
+
+/// What `ipgsim view PATH` shows: a run folder's `replay.html`, an evaluation folder's
+/// `replays/index.html`, or the page given.
+pub fn view_page(path: &Path) -> Result<PathBuf, AppError> {
+    let candidates = if path.is_dir() {
+        vec![
+            path.join(replay::REPLAY_FILE),
+            path.join(REPLAYS_DIR).join("index.html"),
+        ]
+    } else {
+        vec![path.to_path_buf()]
+    };
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .ok_or_else(|| {
+            io(path)(std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!(
+                    "no replay here: expected {} (written by `ipgsim run`) or {}/index.html \
+                     (by `ipgsim eval --replays failures|all`)",
+                    replay::REPLAY_FILE,
+                    REPLAYS_DIR
+                ),
+            ))
+        })
+}
+
+/// Opens `page` in the system's browser (`xdg-open`, `open`, `start`); false when no
+/// browser could be started (the caller prints the path instead).
+pub fn open_in_browser(page: &Path) -> bool {
+    let page = page.canonicalize().unwrap_or_else(|_| page.to_path_buf());
+    let mut cmd = if cfg!(target_os = "macos") {
+        std::process::Command::new("open")
+    } else if cfg!(windows) {
+        let mut c = std::process::Command::new("cmd");
+        c.args(["/C", "start", ""]);
+        c
+    } else {
+        if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+            return false;
+        }
+        std::process::Command::new("xdg-open")
+    };
+    cmd.arg(&page)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .is_ok()
+}

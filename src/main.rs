@@ -28,6 +28,17 @@ enum RecordWhat {
     Plans,
 }
 
+/// Which episodes `eval --replays` keeps.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Replays {
+    /// None.
+    None,
+    /// Collisions and timeouts.
+    Failures,
+    /// Every episode.
+    All,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one episode; writes trajectory.csv, episode.json, trajectory.svg and
@@ -103,9 +114,22 @@ enum Command {
         /// Skip the solo runs behind the extra_time metric (faster).
         #[arg(long)]
         no_solo: bool,
+        /// Keep replays (with recorded plans) of these episodes in DIR/replays/, linked
+        /// from DIR/replays/index.html.
+        #[arg(long, value_enum, default_value_t = Replays::None)]
+        replays: Replays,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+    },
+    /// Open the replay of a run folder (its replay.html), of an evaluation folder (its
+    /// replays/index.html) or a replay page, in the system's browser.
+    View {
+        /// A run folder, an evaluation folder or a replay page.
+        path: PathBuf,
+        /// Only print the page's path.
+        #[arg(long)]
+        no_open: bool,
     },
     /// Check a scene file; exit 0 when usable, 2 with the error otherwise.
     Validate { scene: String },
@@ -208,6 +232,7 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
             ablate,
             steps,
             no_solo,
+            replays,
             threads,
         } => {
             use_threads(threads)?;
@@ -236,6 +261,26 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                 t0.elapsed().as_secs_f64(),
                 opts.out.display()
             );
+            let keep = match replays {
+                Replays::None => app::KeepReplays::None,
+                Replays::Failures => app::KeepReplays::Failures,
+                Replays::All => app::KeepReplays::All,
+            };
+            if let Some(w) = app::eval_replays(&opts, &r.records, keep)? {
+                println!(
+                    "kept {} replays; index: {}",
+                    w.pages.len(),
+                    w.index.display()
+                );
+            }
+        }
+        Command::View { path, no_open } => {
+            let page = app::view_page(&path)?;
+            if no_open || !app::open_in_browser(&page) {
+                println!("{}", page.display());
+            } else {
+                println!("opened {}", page.display());
+            }
         }
         Command::Validate { scene } => println!("{}", app::validate(registry, &scene)?),
         Command::Planners => print!("{}", app::planners(registry)),

@@ -193,6 +193,8 @@ pub struct EvalReport {
     pub summary: Vec<summary::VariantSummary>,
     /// `summary.md`'s text.
     pub markdown: String,
+    /// The records of exactly these variants and seeds, in summary order.
+    pub records: Vec<EpisodeRecord>,
 }
 
 /// The variants of an evaluation: every mix, then every mix with each ablation.
@@ -270,6 +272,13 @@ fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> 
     parts.extend(profiles.iter().map(String::as_str));
     parts.extend(texts.iter().map(String::as_str));
     Ok(fnv(&parts))
+}
+
+/// The concrete scene of episode `seed` of variant `spec` (what [`run_episode`] runs; its
+/// `source` is `SOURCE#seedN`, as there): simulating it again gives the same episode.
+pub fn episode_scene(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<Scene, SceneError> {
+    let file = sample(scene, spec, seed)?;
+    scene.variant(&file, &format!("{}#seed{seed}", scene.source))
 }
 
 /// Runs one sampled episode (and, with `solo`, each of its agents alone).
@@ -458,5 +467,6 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
         resumed,
         summary: rows,
         markdown,
+        records,
     })
 }
