@@ -15,6 +15,7 @@ mod orca;
 mod outputs;
 mod paper_tables;
 mod perception;
+mod replay_outputs;
 mod plugins;
 mod reference_game;
 mod routes;
