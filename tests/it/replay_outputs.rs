@@ -23,7 +23,12 @@ fn ok(o: &std::process::Output) -> String {
 fn recording_plans_leaves_the_trajectory_bit_identical() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    ok(&ipgsim(&["run", "ipg_hallway", "--out", a.to_str().unwrap()]));
+    ok(&ipgsim(&[
+        "run",
+        "ipg_hallway",
+        "--out",
+        a.to_str().unwrap(),
+    ]));
     let stdout = ok(&ipgsim(&[
         "run",
         "ipg_hallway",
@@ -40,10 +45,7 @@ fn recording_plans_leaves_the_trajectory_bit_identical() {
     assert!(!plans.records.is_empty());
 
     // Both pages hold the run; only the second its plans, the same as the plans file.
-    let (ra, rb) = (
-        replay::load_dir(&a).unwrap(),
-        replay::load_dir(&b).unwrap(),
-    );
+    let (ra, rb) = (replay::load_dir(&a).unwrap(), replay::load_dir(&b).unwrap());
     assert_eq!(ra.states, rb.states);
     assert!(!ra.meta.has_plans && rb.meta.has_plans);
     assert_eq!(rb.plans, plans);
@@ -54,7 +56,10 @@ fn recording_plans_leaves_the_trajectory_bit_identical() {
     let f: Vec<&str> = last.split(',').collect();
     let (step, agent): (usize, usize) = (f[0].parse().unwrap(), f[2].parse().unwrap());
     let x: f64 = f[4].parse().unwrap();
-    assert_eq!(rb.frame(step)[agent][0], x as f32);
+    assert!(
+        (rb.frame(step)[agent][0] as f64 - x).abs() <= 0.0005,
+        "on the 1 mm grid"
+    );
 }
 
 #[test]
@@ -86,7 +91,12 @@ fn eval_keeps_replays_of_failures_and_links_them() {
         // The replay is the recorded episode.
         assert_eq!(rep.meta.steps, r["steps"].as_u64().unwrap());
         assert!(rep.meta.has_plans);
-        let collided = rep.meta.agents.iter().filter(|a| a.outcome == "collided").count();
+        let collided = rep
+            .meta
+            .agents
+            .iter()
+            .filter(|a| a.outcome == "collided")
+            .count();
         let recorded = r["agents"]
             .as_array()
             .unwrap()
@@ -106,5 +116,8 @@ fn view_names_what_it_expected_when_there_is_no_replay() {
     let o = ipgsim(&["view", dir.path().to_str().unwrap(), "--no-open"]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("replay.html") && err.contains("--replays"), "{err}");
+    assert!(
+        err.contains("replay.html") && err.contains("--replays"),
+        "{err}"
+    );
 }

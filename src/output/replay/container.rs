@@ -3,7 +3,11 @@
 //! only the plan tensors; the data inside `replay.html` holds the whole replay.
 //!
 //! Tensors (A agents, F frames, R plan records):
-//! - `states` F32 [F, A, 4] (x, y, theta, v); `status` U8 [F, A] (see [`status_code`](super::status_code));
+//! - `states_delta` I32 [4, A, F]: component c (x, y, theta, v) of agent a, in units of
+//!   `1 / STATE_SCALE[c]`, as differences from the frame before (the first frame's value
+//!   itself): their running sum over frames, divided by the scale, is the state (small
+//!   integers compress far better than `f32`); `status` U8 [F, A] (see
+//!   [`status_code`](super::status_code));
 //! - `plan_step`, `plan_agent` U32 [R]; `plan_status` I32 [R] (-1 none);
 //! - `plan_diag_offsets` U32 [R+1] into `plan_diag_name` U16 [D] and `plan_diag_value` F32 [D];
 //! - `plan_traj_offsets` U32 [R+1] into rows of `plan_traj` F32 [P, 4];
@@ -18,7 +22,8 @@ use std::path::Path;
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
-use super::{PlanLog, PlanRecord, REPLAY_VERSION, Replay, ReplayMeta};
+use super::record::{dequantise, quantise};
+use super::{PlanLog, PlanRecord, REPLAY_VERSION, Replay, ReplayMeta, STATE_SCALE};
 use crate::fsio::write_atomic;
 
 /// The plans file a run writes with `--record plans`.
@@ -47,8 +52,11 @@ impl Tensors {
         self.0.push((name.into(), Dtype::U32, vec![v.len()], b));
     }
     fn i32s(&mut self, name: &str, v: &[i32]) {
+        self.i32s_shaped(name, vec![v.len()], v);
+    }
+    fn i32s_shaped(&mut self, name: &str, shape: Vec<usize>, v: &[i32]) {
         let b = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        self.0.push((name.into(), Dtype::I32, vec![v.len()], b));
+        self.0.push((name.into(), Dtype::I32, shape, b));
     }
     fn u16s(&mut self, name: &str, v: &[u16]) {
         let b = v.iter().flat_map(|x| x.to_le_bytes()).collect();
@@ -122,7 +130,19 @@ fn add_plans(t: &mut Tensors, log: &PlanLog) {
 pub fn replay_bytes(replay: &Replay) -> Vec<u8> {
     let (f, a) = (replay.frames(), replay.agents());
     let mut t = Tensors::default();
-    t.f32s("states", vec![f, a, 4], rows(&replay.states));
+    // Frames are on the grid already (FrameRecorder), so quantising again is exact.
+    let mut deltas = Vec::with_capacity(4 * a * f);
+    for (c, scale) in STATE_SCALE.iter().enumerate() {
+        for agent in 0..a {
+            let mut prev = 0i32;
+            for frame in 0..f {
+                let q = quantise(replay.states[frame * a + agent][c] as f64, *scale);
+                deltas.push(q.wrapping_sub(prev));
+                prev = q;
+            }
+        }
+    }
+    t.i32s_shaped("states_delta", vec![4, a, f], &deltas);
     t.u8s("status", vec![f, a], &replay.status);
     if replay.meta.has_plans {
         add_plans(&mut t, &replay.plans);
@@ -193,10 +213,27 @@ pub fn read_replay(bytes: &[u8]) -> Result<Replay, ContainerError> {
     let meta: ReplayMeta =
         serde_json::from_str(json).map_err(|e| bad(format!("bad `replay` metadata: {e}")))?;
     let a = meta.agents.len();
-    let states = f32_rows(&st, "states")?;
     let status = tensor(&st, "status", Dtype::U8)?.to_vec();
-    if a == 0 || states.len() % a != 0 || status.len() != states.len() {
-        return Err(bad("`states` and `status` do not match the agents"));
+    let deltas = i32s(&st, "states_delta")?;
+    if a == 0 || status.len() % a != 0 || deltas.len() != 4 * status.len() {
+        return Err(bad("`states_delta` and `status` do not match the agents"));
+    }
+    if meta.state_scale != STATE_SCALE {
+        return Err(bad(format!(
+            "state_scale {:?} (this build reads {STATE_SCALE:?})",
+            meta.state_scale
+        )));
+    }
+    let f = status.len() / a;
+    let mut states = vec![[0.0f32; 4]; f * a];
+    for (c, scale) in STATE_SCALE.iter().enumerate() {
+        for agent in 0..a {
+            let mut q = 0i32;
+            for frame in 0..f {
+                q = q.wrapping_add(deltas[(c * a + agent) * f + frame]);
+                states[frame * a + agent][c] = dequantise(q, *scale);
+            }
+        }
     }
     let plans = if meta.has_plans {
         let records = read_plan_records(&st, meta.diagnostics.len(), meta.statuses.len())?;
@@ -227,6 +264,13 @@ fn tensor<'a>(st: &SafeTensors<'a>, name: &str, dtype: Dtype) -> Result<&'a [u8]
         )));
     }
     Ok(t.data())
+}
+
+fn i32s(st: &SafeTensors<'_>, name: &str) -> Result<Vec<i32>, ContainerError> {
+    let b = tensor(st, name, Dtype::I32)?;
+    Ok(b.chunks_exact(4)
+        .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
+        .collect())
 }
 
 fn u32s(st: &SafeTensors<'_>, name: &str) -> Result<Vec<u32>, ContainerError> {
@@ -270,10 +314,7 @@ fn read_plan_records(
 ) -> Result<Vec<PlanRecord>, ContainerError> {
     let steps = u32s(st, "plan_step")?;
     let agents = u32s(st, "plan_agent")?;
-    let status: Vec<i32> = tensor(st, "plan_status", Dtype::I32)?
-        .chunks_exact(4)
-        .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
-        .collect();
+    let status = i32s(st, "plan_status")?;
     let n = steps.len();
     if agents.len() != n || status.len() != n {
         return Err(bad("plan tensors of different lengths"));

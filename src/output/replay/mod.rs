@@ -30,6 +30,11 @@ use crate::sim::{AgentStatus, Event};
 /// The replay format's version (in the `replay` metadata).
 pub const REPLAY_VERSION: u32 = 1;
 
+/// Units per metre, radian and metre per second of the frames' `x, y, theta, v`: the
+/// frames are kept on this grid (1 mm, 0.1 mrad, 1 mm/s), which lets the page store them
+/// as small integer deltas that compress ~6x better than raw `f32`.
+pub const STATE_SCALE: [f64; 4] = [1000.0, 1000.0, 10000.0, 1000.0];
+
 /// An obstacle as drawn: a disc or a convex polygon (rectangles become polygons).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "shape", rename_all = "snake_case")]
@@ -127,6 +132,8 @@ pub struct ReplayMeta {
     pub statuses: Vec<String>,
     /// True when plans were recorded.
     pub has_plans: bool,
+    /// [`STATE_SCALE`]: units per metre, radian, metre per second of `states_delta`.
+    pub state_scale: [f64; 4],
 }
 
 /// What one agent's planner returned at one step.
@@ -162,7 +169,8 @@ pub struct PlanLog {
 pub struct Replay {
     /// Map, agents, events, names.
     pub meta: ReplayMeta,
-    /// `(x, y, theta, v)` of agent `a` at frame `f` at `f * agents + a`.
+    /// `(x, y, theta, v)` of agent `a` at frame `f` at `f * agents + a`, on the grid of
+    /// [`STATE_SCALE`].
     pub states: Vec<[f32; 4]>,
     /// [`status_code`] of agent `a` at frame `f`, same layout.
     pub status: Vec<u8>,
@@ -240,6 +248,7 @@ impl Replay {
             diagnostics: plans.diagnostics.clone(),
             statuses: plans.statuses.clone(),
             has_plans: !plans.records.is_empty(),
+            state_scale: STATE_SCALE,
         };
         let (states, status) = frames.finish();
         Self {

@@ -3,12 +3,13 @@
 
 use std::collections::HashMap;
 
-use super::{PlanLog, PlanRecord, status_code};
+use super::{PlanLog, PlanRecord, STATE_SCALE, status_code};
 use crate::agent::AgentId;
 use crate::dynamics::State;
 use crate::sim::{AgentStatus, Simulation};
 
-/// Every agent's state and status at every frame, as `f32`.
+/// Every agent's state and status at every frame, as `f32` on the grid of
+/// [`STATE_SCALE`] (the trajectory CSV keeps full precision).
 #[derive(Debug, Clone, Default)]
 pub struct FrameRecorder {
     states: Vec<[f32; 4]>,
@@ -17,6 +18,28 @@ pub struct FrameRecorder {
 
 fn row(s: &State) -> [f32; 4] {
     [s.x as f32, s.y as f32, s.theta as f32, s.v as f32]
+}
+
+/// A frame's state on the replay's grid ([`STATE_SCALE`]: 1 mm, 0.1 mrad, 1 mm/s), so
+/// that the page's integer deltas hold it exactly.
+fn frame_row(s: &State) -> [f32; 4] {
+    let v = [s.x, s.y, s.theta, s.v];
+    std::array::from_fn(|c| dequantise(quantise(v[c], STATE_SCALE[c]), STATE_SCALE[c]))
+}
+
+/// `x` in units of `1 / scale`, rounded (saturating; non-finite as 0).
+pub(super) fn quantise(x: f64, scale: f64) -> i32 {
+    let q = (x * scale).round();
+    if q.is_finite() {
+        q.clamp(i32::MIN as f64, i32::MAX as f64) as i32
+    } else {
+        0
+    }
+}
+
+/// The value of `q` units of `1 / scale`.
+pub(super) fn dequantise(q: i32, scale: f64) -> f32 {
+    (q as f64 / scale) as f32
 }
 
 impl FrameRecorder {
@@ -30,14 +53,8 @@ impl FrameRecorder {
     /// Records the current frame.
     pub fn record(&mut self, sim: &Simulation) {
         let w = sim.world();
-        self.states.extend(w.states.iter().map(row));
+        self.states.extend(w.states.iter().map(frame_row));
         self.status.extend(w.status.iter().map(|s| status_code(*s)));
-    }
-
-    /// Appends one frame given directly (`states` and `status` of every agent).
-    pub fn push(&mut self, states: &[[f32; 4]], status: &[u8]) {
-        self.states.extend_from_slice(states);
-        self.status.extend_from_slice(status);
     }
 
     /// The recorded states and status codes, frame-major.

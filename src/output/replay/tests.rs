@@ -58,10 +58,10 @@ fn ipg_plans_hold_trajectories_predictions_and_diagnostics() {
             names.contains(&"cost") && names.contains(&"d_safe"),
             "{names:?}"
         );
-        // The plan starts at the agent's state of the frame it planned from.
+        // The plan starts at the agent's state of the frame it planned from (frames on a 1 mm grid).
         let st = replay.frame(p.step as usize)[p.agent as usize];
-        assert!((p.trajectory[0][0] - st[0]).abs() < 1e-5);
-        assert!((p.trajectory[0][1] - st[1]).abs() < 1e-5);
+        assert!((p.trajectory[0][0] - st[0]).abs() <= 5e-4);
+        assert!((p.trajectory[0][1] - st[1]).abs() <= 5e-4);
         for (other, states) in &p.predictions {
             assert_ne!(*other, p.agent);
             assert!(!states.is_empty());
