@@ -22,6 +22,12 @@ pub enum AppError {
     /// An evaluation's records are unusable (exit code 2).
     #[error("{0}")]
     Eval(crate::eval::EvalError),
+    /// A replay cannot be read (exit code 2 when it is not a replay, 1 when unreadable).
+    #[error("{0}")]
+    Replay(#[from] replay::LoadError),
+    /// An export failed (exit code 2 for a bad option, else 1).
+    #[error("{0}")]
+    Export(#[from] crate::output::mcap::McapError),
     /// Writing outputs failed (exit code 1).
     #[error("{path}: {source}")]
     Io {
@@ -40,6 +46,10 @@ impl AppError {
             AppError::BadInput(_) | AppError::Plugin(_) => 2,
             AppError::Eval(crate::eval::EvalError::Io { .. }) => 1,
             AppError::Eval(_) => 2,
+            AppError::Replay(replay::LoadError::Format { .. }) => 2,
+            AppError::Replay(_) => 1,
+            AppError::Export(crate::output::mcap::McapError::Options { .. }) => 2,
+            AppError::Export(_) => 1,
             AppError::Io { .. } => 1,
         }
     }
@@ -544,4 +554,15 @@ pub fn open_in_browser(page: &Path) -> bool {
         .stderr(std::process::Stdio::null())
         .spawn()
         .is_ok()
+}
+
+/// `ipgsim export DIR --mcap OUT`: the replay of a run folder (or replay page) as MCAP for
+/// Foxglove (see [`crate::output::mcap`]).
+pub fn export_mcap(
+    path: &Path,
+    out: &Path,
+    opts: &crate::output::mcap::McapOptions,
+) -> Result<crate::output::mcap::McapSummary, AppError> {
+    let replay = replay::load_dir(&replay::replay_page(path))?;
+    Ok(crate::output::mcap::write_mcap(&replay, opts, out)?)
 }

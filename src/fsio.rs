@@ -36,7 +36,10 @@ impl AtomicFile {
         let f = out.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         drop(f);
-        std::fs::rename(&self.tmp, &self.target)
+        // A failed rename (e.g. onto a folder) leaves nothing behind either.
+        std::fs::rename(&self.tmp, &self.target).inspect_err(|_| {
+            let _ = std::fs::remove_file(&self.tmp);
+        })
     }
 }
 

@@ -131,6 +131,20 @@ enum Command {
         #[arg(long)]
         no_open: bool,
     },
+    /// Export a run's replay (its folder or replay page) as MCAP, with Foxglove's schemas.
+    Export {
+        /// A run folder (its replay.html) or a replay page.
+        path: PathBuf,
+        /// The MCAP file to write.
+        #[arg(long)]
+        mcap: PathBuf,
+        /// Export every N-th frame (and the last); events keep their exact times.
+        #[arg(long, default_value_t = 1)]
+        every: usize,
+        /// Leave out the recorded plans, predictions and diagnostics.
+        #[arg(long)]
+        no_plans: bool,
+    },
     /// Check a scene file; exit 0 when usable, 2 with the error otherwise.
     Validate { scene: String },
     /// List the planner types with their parameters and defaults.
@@ -273,6 +287,26 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                     w.index.display()
                 );
             }
+        }
+        Command::Export {
+            path,
+            mcap,
+            every,
+            no_plans,
+        } => {
+            let opts = ipgsim::output::mcap::McapOptions {
+                plans: !no_plans,
+                every,
+            };
+            let s = app::export_mcap(&path, &mcap, &opts)?;
+            println!(
+                "wrote {} ({:.1} MB, {} messages on {} topics, {:.1} s)",
+                mcap.display(),
+                s.bytes as f64 / 1e6,
+                s.messages,
+                s.channels,
+                s.duration_s
+            );
         }
         Command::View { path, no_open } => {
             let page = app::view_page(&path)?;

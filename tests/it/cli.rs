@@ -12,7 +12,7 @@ fn ipgsim(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn run_writes_the_three_outputs() {
+fn run_writes_its_four_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("o");
     let o = ipgsim(&[
@@ -89,7 +89,18 @@ fn run_writes_the_three_outputs() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names.len(), 3, "{names:?}");
+    let mut names = names;
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "episode.json",
+            "replay.html",
+            "trajectory.csv",
+            "trajectory.svg"
+        ],
+        "no temporary files, no plans file without --record plans"
+    );
 }
 
 #[test]
