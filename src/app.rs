@@ -25,6 +25,9 @@ pub enum AppError {
     /// A replay cannot be read (exit code 2 when it is not a replay, 1 when unreadable).
     #[error("{0}")]
     Replay(#[from] replay::LoadError),
+    /// A picture cannot be made (exit code 2 for a bad option or frame, else 1).
+    #[error("{0}")]
+    Render(#[from] crate::output::gif::GifError),
     /// An export failed (exit code 2 for a bad option, else 1).
     #[error("{0}")]
     Export(#[from] crate::output::mcap::McapError),
@@ -48,6 +51,12 @@ impl AppError {
             AppError::Eval(_) => 2,
             AppError::Replay(replay::LoadError::Format { .. }) => 2,
             AppError::Replay(_) => 1,
+            AppError::Render(
+                crate::output::gif::GifError::Options(_)
+                | crate::output::gif::GifError::NoFrame { .. }
+                | crate::output::gif::GifError::Empty,
+            ) => 2,
+            AppError::Render(_) => 1,
             AppError::Export(crate::output::mcap::McapError::Options { .. }) => 2,
             AppError::Export(_) => 1,
             AppError::Io { .. } => 1,
@@ -565,4 +574,33 @@ pub fn export_mcap(
 ) -> Result<crate::output::mcap::McapSummary, AppError> {
     let replay = replay::load_dir(&replay::replay_page(path))?;
     Ok(crate::output::mcap::write_mcap(&replay, opts, out)?)
+}
+
+/// What [`render`] wrote: the GIF's summary and the PNG's (frame, width, height).
+pub type Rendered = (
+    Option<crate::output::gif::GifSummary>,
+    Option<(usize, u32, u32)>,
+);
+
+/// `ipgsim render DIR --gif OUT [--png OUT --frame K]`: pictures of a run's replay (the
+/// PNG's frame defaults to the last).
+pub fn render(
+    path: &Path,
+    gif: Option<&Path>,
+    png: Option<(&Path, Option<usize>)>,
+    opts: &crate::output::gif::GifOptions,
+) -> Result<Rendered, AppError> {
+    let replay = replay::load_dir(&replay::replay_page(path))?;
+    let anim = gif
+        .map(|out| crate::output::gif::write_gif(&replay, opts, out))
+        .transpose()?;
+    let still = match png {
+        Some((out, frame)) => {
+            let f = frame.unwrap_or(replay.frames().saturating_sub(1));
+            let (w, h) = crate::output::gif::write_png(&replay, f, &opts.raster, out)?;
+            Some((f, w, h))
+        }
+        None => None,
+    };
+    Ok((anim, still))
 }

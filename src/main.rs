@@ -131,6 +131,38 @@ enum Command {
         #[arg(long)]
         no_open: bool,
     },
+    /// Draw a run's replay (its folder or replay page) as an animated GIF and/or a PNG still.
+    Render {
+        /// A run folder (its replay.html) or a replay page.
+        path: PathBuf,
+        /// The GIF file to write.
+        #[arg(long, required_unless_present = "png")]
+        gif: Option<PathBuf>,
+        /// A PNG file to write with one frame.
+        #[arg(long)]
+        png: Option<PathBuf>,
+        /// The frame of the PNG (default: the last).
+        #[arg(long, requires = "png")]
+        frame: Option<usize>,
+        /// Frames per second of the GIF.
+        #[arg(long, default_value_t = 10.0)]
+        fps: f64,
+        /// Simulated seconds per second of animation (faster when --max-frames caps it).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Picture width (px); the height follows the map.
+        #[arg(long, default_value_t = 960)]
+        width: u32,
+        /// Most frames in the GIF (0: no limit).
+        #[arg(long, default_value_t = ipgsim::output::gif::DEFAULT_MAX_FRAMES)]
+        max_frames: usize,
+        /// Seconds of trail behind each agent (0: none).
+        #[arg(long, default_value_t = 3.0)]
+        trail: f64,
+        /// Leave out the recorded plans and predictions.
+        #[arg(long)]
+        no_plans: bool,
+    },
     /// Export a run's replay (its folder or replay page) as MCAP, with Foxglove's schemas.
     Export {
         /// A run folder (its replay.html) or a replay page.
@@ -286,6 +318,51 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                     w.pages.len(),
                     w.index.display()
                 );
+            }
+        }
+        Command::Render {
+            path,
+            gif,
+            png,
+            frame,
+            fps,
+            speed,
+            width,
+            max_frames,
+            trail,
+            no_plans,
+        } => {
+            let opts = ipgsim::output::gif::GifOptions {
+                raster: ipgsim::output::raster::RasterOptions {
+                    width,
+                    trail_seconds: trail,
+                    show_plans: !no_plans,
+                    show_names: None,
+                },
+                fps,
+                speed,
+                max_frames: (max_frames > 0).then_some(max_frames),
+            };
+            let (anim, still) = app::render(
+                &path,
+                gif.as_deref(),
+                png.as_deref().map(|p| (p, frame)),
+                &opts,
+            )?;
+            if let (Some(s), Some(out)) = (anim, &gif) {
+                println!(
+                    "wrote {} ({} frames, {} x {} px, every {} steps: {:.1} x real time, {:.1} MB)",
+                    out.display(),
+                    s.frames,
+                    s.width,
+                    s.height,
+                    s.stride,
+                    s.playback_speed,
+                    s.bytes as f64 / 1e6
+                );
+            }
+            if let (Some((f, w, h)), Some(out)) = (still, &png) {
+                println!("wrote {} (frame {f}, {w} x {h} px)", out.display());
             }
         }
         Command::Export {

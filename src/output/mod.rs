@@ -3,7 +3,9 @@
 //! Every file is written whole or not at all: content goes to a temporary file
 //! beside the target, which is renamed over it only once complete.
 
+pub mod gif;
 pub mod mcap;
+pub mod raster;
 pub mod replay;
 mod svg;
 

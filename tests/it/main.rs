@@ -19,6 +19,7 @@ mod plugins;
 mod reference_game;
 mod replay_export;
 mod replay_outputs;
+mod replay_render;
 mod routes;
 mod rvo2_replay;
 mod scenes;
