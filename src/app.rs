@@ -476,6 +476,16 @@ pub fn eval_replays(
     let index = dir.join("index.html");
     write_atomic(&index, replay_index(&scene.name, &kept, &pages).as_bytes())
         .map_err(io(&index))?;
+    // The summary links the index (evaluate wrote it whole just before).
+    let summary = opts.out.join("summary.md");
+    if let Ok(mut text) = std::fs::read_to_string(&summary) {
+        text += &format!(
+            "\n## Replays\n\n{} episodes kept (`--replays`), with every planner's plans: \
+             [{REPLAYS_DIR}/index.html]({REPLAYS_DIR}/index.html).\n",
+            kept.len()
+        );
+        write_atomic(&summary, text.as_bytes()).map_err(io(&summary))?;
+    }
     Ok(Some(ReplaysWritten { pages, index }))
 }
 

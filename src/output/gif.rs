@@ -1,6 +1,6 @@
 //! Animated GIFs and PNG stills of a replay (`ipgsim render DIR --gif OUT`): frames drawn
 //! by [`raster`](crate::output::raster) in parallel, mapped to one fixed palette
-//! ([`palette_colours`](crate::output::raster::palette_colours)), each frame reduced to the
+//! ([`palette_colours`]), each frame reduced to the
 //! rectangle that changed with unchanged pixels transparent, LZW-compressed by the gif
 //! crate in parallel and written in order; the file is written whole or not at all.
 //!

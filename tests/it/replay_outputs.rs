@@ -105,6 +105,8 @@ fn eval_keeps_replays_of_failures_and_links_them() {
             .count();
         assert_eq!(collided, recorded);
     }
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("(replays/index.html)"), "{summary}");
     // `view` finds the index of an evaluation folder.
     let shown = ok(&ipgsim(&["view", out.to_str().unwrap(), "--no-open"]));
     assert!(shown.trim().ends_with("index.html"), "{shown}");
