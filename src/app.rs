@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::builtin;
 use crate::output::replay::{self, FrameRecorder, PlanRecorder, Replay};
-use crate::output::{EpisodeReport, TrajectoryRecorder, render_svg, write_atomic};
+use crate::output::{EpisodeReport, TrajectoryRecorder, escape_markup, render_svg, write_atomic};
 use crate::plugin::PluginError;
 use crate::registry::Registry;
 use crate::scene::{Scene, SceneError};
@@ -489,13 +489,6 @@ pub fn eval_replays(
     Ok(Some(ReplaysWritten { pages, index }))
 }
 
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// The index page of an evaluation's replays: one row per kept episode.
 fn replay_index(scene: &str, kept: &[&crate::eval::EpisodeRecord], pages: &[PathBuf]) -> String {
     let mut rows = String::new();
@@ -504,11 +497,11 @@ fn replay_index(scene: &str, kept: &[&crate::eval::EpisodeRecord], pages: &[Path
         let outcome = format!("{:?}", r.outcome).to_lowercase();
         rows += &format!(
             "<tr class=\"{outcome}\"><td>{}</td><td>{}</td><td>{outcome}</td><td>{}</td><td>{}</td><td><a href=\"{}\">replay</a></td></tr>\n",
-            html_escape(&r.variant),
+            escape_markup(&r.variant),
             r.seed,
             r.steps,
-            html_escape(r.end_reason.name()),
-            html_escape(name)
+            escape_markup(r.end_reason.name()),
+            escape_markup(name)
         );
     }
     format!(
@@ -518,7 +511,7 @@ td,th{{padding:4px 12px;border-bottom:1px solid #ddd;text-align:left}}tr.collisi
 tr.timeout td:nth-child(3){{color:#b8860b}}tr.success td:nth-child(3){{color:#2ca02c}}</style></head>\n\
 <body><h1>{title}: {n} replays</h1>\n<table><thead><tr><th>variant</th><th>seed</th><th>outcome</th><th>steps</th><th>end</th><th></th></tr></thead>\n<tbody>\n{rows}</tbody></table>\n\
 <p>Each replay shows the episode again, with every planner's plans and predictions. Written by <code>ipgsim eval --replays</code>.</p></body></html>\n",
-        title = html_escape(scene),
+        title = escape_markup(scene),
         n = kept.len()
     )
 }

@@ -21,6 +21,14 @@ use crate::agent::AgentId;
 use crate::scene::Scene;
 use crate::sim::{EndReason, Event, Outcome, Simulation};
 
+/// `s` with `& < > "` escaped, for HTML and SVG text and attribute values.
+pub fn escape_markup(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
 /// The header of `trajectory.csv`.
 pub const TRAJECTORY_HEADER: &str = "step,time,agent,name,x,y,theta,v,vx,vy,status";
 

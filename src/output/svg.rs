@@ -7,7 +7,7 @@
 use std::fmt::Write;
 
 use crate::geometry::Shape;
-use crate::output::EpisodeReport;
+use crate::output::{EpisodeReport, escape_markup};
 use crate::scene::Scene;
 
 /// Agents listed one by one in the legend (and named on the map) up to this many.
@@ -102,13 +102,6 @@ impl Frame {
     fn len(&self, d: f64) -> f64 {
         d * self.scale
     }
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 /// Indices of the points of `pts` a line through them keeps within `tol` (Douglas-Peucker,
@@ -262,7 +255,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
             f.len(z.height()),
             f.x(z.min[0]) + 3.0,
             f.y(z.max[1]) + 11.0,
-            esc(name)
+            escape_markup(name)
         );
     }
     for o in &scene.map.obstacles {
@@ -383,7 +376,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
         let _ = write!(
             s,
             r#"<g data-agent="{i}"><title>{}</title><circle class="start" cx="{sx:.1}" cy="{sy:.1}" r="{r:.1}" fill="white" fill-opacity="0.6" stroke="{c}" stroke-width="1.5"/><path class="goal" d="M{:.1},{:.1}l{:.1},{:.1}m0,{:.1}l{:.1},{:.1}" stroke="{c}" stroke-width="2"/>"#,
-            esc(&a.spec.name),
+            escape_markup(&a.spec.name),
             gx - arm,
             gy - arm,
             2.0 * arm,
@@ -406,7 +399,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
                 r##"<text x="{:.1}" y="{:.1}" fill="{c}">{}</text>"##,
                 sx + r + 2.0,
                 sy - r - 2.0,
-                esc(&a.spec.name)
+                escape_markup(&a.spec.name)
             );
         }
         s.push_str("</g>\n");
@@ -422,7 +415,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
     let _ = writeln!(
         s,
         r#"<text x="{margin:.1}" y="{ty:.1}">{} - {} steps ({:.1} s), end: {}, collisions: {collisions}</text>"#,
-        esc(&report.scene),
+        escape_markup(&report.scene),
         report.steps,
         report.time,
         report.end_reason.name()
@@ -451,8 +444,8 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
             hex(darker(agent_rgb(i))),
             x + 30.0,
             y,
-            esc(&a.spec.name),
-            esc(a.planner_type())
+            escape_markup(&a.spec.name),
+            escape_markup(a.planner_type())
         );
     }
     s.push_str("</svg>\n");

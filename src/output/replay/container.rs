@@ -266,29 +266,34 @@ fn tensor<'a>(st: &SafeTensors<'a>, name: &str, dtype: Dtype) -> Result<&'a [u8]
     Ok(t.data())
 }
 
-fn i32s(st: &SafeTensors<'_>, name: &str) -> Result<Vec<i32>, ContainerError> {
-    let b = tensor(st, name, Dtype::I32)?;
-    Ok(b.chunks_exact(4)
-        .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
+/// The elements of tensor `name` of type `dtype`, `N` little-endian bytes each.
+fn values<T, const N: usize>(
+    st: &SafeTensors<'_>,
+    name: &str,
+    dtype: Dtype,
+    from_le: fn([u8; N]) -> T,
+) -> Result<Vec<T>, ContainerError> {
+    let b = tensor(st, name, dtype)?;
+    Ok(b.chunks_exact(N)
+        .map(|c| from_le(c.try_into().expect("chunks of N")))
         .collect())
+}
+
+fn i32s(st: &SafeTensors<'_>, name: &str) -> Result<Vec<i32>, ContainerError> {
+    values(st, name, Dtype::I32, i32::from_le_bytes)
 }
 
 fn u32s(st: &SafeTensors<'_>, name: &str) -> Result<Vec<u32>, ContainerError> {
-    let b = tensor(st, name, Dtype::U32)?;
-    Ok(b.chunks_exact(4)
-        .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
-        .collect())
+    values(st, name, Dtype::U32, u32::from_le_bytes)
 }
 
 fn f32_rows(st: &SafeTensors<'_>, name: &str) -> Result<Vec<[f32; 4]>, ContainerError> {
-    let b = tensor(st, name, Dtype::F32)?;
-    if b.len() % 16 != 0 {
+    let v = values(st, name, Dtype::F32, f32::from_le_bytes)?;
+    if v.len() % 4 != 0 {
         return Err(bad(format!("tensor `{name}` is not rows of 4")));
     }
-    Ok(b.chunks_exact(16)
-        .map(|c| {
-            std::array::from_fn(|k| f32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap()))
-        })
+    Ok(v.chunks_exact(4)
+        .map(|c| c.try_into().expect("rows of 4"))
         .collect())
 }
 
@@ -319,15 +324,9 @@ fn read_plan_records(
     if agents.len() != n || status.len() != n {
         return Err(bad("plan tensors of different lengths"));
     }
-    let names: Vec<u16> = tensor(st, "plan_diag_name", Dtype::U16)?
-        .chunks_exact(2)
-        .map(|c| u16::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    let values: Vec<f32> = tensor(st, "plan_diag_value", Dtype::F32)?
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    if values.len() != names.len() || names.iter().any(|k| *k as usize >= n_diagnostics) {
+    let names = values(st, "plan_diag_name", Dtype::U16, u16::from_le_bytes)?;
+    let diag_values = values(st, "plan_diag_value", Dtype::F32, f32::from_le_bytes)?;
+    if diag_values.len() != names.len() || names.iter().any(|k| *k as usize >= n_diagnostics) {
         return Err(bad("plan diagnostics do not match their names"));
     }
     let diag = ranges(
@@ -368,7 +367,10 @@ fn read_plan_records(
             step: steps[r],
             agent: agents[r],
             status: (s >= 0).then_some(s as u32),
-            diagnostics: diag[r].clone().map(|k| (names[k], values[k])).collect(),
+            diagnostics: diag[r]
+                .clone()
+                .map(|k| (names[k], diag_values[k]))
+                .collect(),
             trajectory: traj[traj_r[r].clone()].to_vec(),
             predictions: pred_r[r]
                 .clone()

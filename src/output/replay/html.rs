@@ -10,6 +10,7 @@ use flate2::write::GzEncoder;
 
 use super::Replay;
 use super::container::replay_bytes;
+use crate::output::escape_markup;
 
 /// The viewer a run writes beside `trajectory.svg`.
 pub const REPLAY_FILE: &str = "replay.html";
@@ -18,13 +19,6 @@ const TEMPLATE: &str = include_str!("viewer.html");
 const DATA_SLOT: &str = "__IPGSIM_REPLAY_BASE64__";
 const TITLE_SLOT: &str = "__IPGSIM_REPLAY_TITLE__";
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// The whole page of `replay`.
 pub fn replay_html(replay: &Replay) -> String {
     let bytes = replay_bytes(replay);
@@ -32,7 +26,7 @@ pub fn replay_html(replay: &Replay) -> String {
     gz.write_all(&bytes).expect("writes to memory");
     let packed = gz.finish().expect("writes to memory");
     let data = base64::engine::general_purpose::STANDARD.encode(packed);
-    let title = escape(&format!("{} - ipgsim replay", replay.meta.scene));
+    let title = escape_markup(&format!("{} - ipgsim replay", replay.meta.scene));
     // The data slot is replaced last: its text never contains the title slot.
     TEMPLATE
         .replacen(TITLE_SLOT, &title, 1)
