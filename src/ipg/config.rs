@@ -168,6 +168,13 @@ pub struct MultipleSolutions {
     /// near-equal candidates differs in the last bits, and the chaotic three-agent hallway
     /// came out worse in measurements (README, Performance).
     pub merge_tolerance: f64,
+    /// How often every initialisation is solved (s); in between, only the warm start.
+    /// A new player, no previous plan, the ego at standstill, a deadlock resolution
+    /// starting, or a warm-started plan that collides explores at once. Not in the paper.
+    /// Default 0: explore every step, as the paper. It trades fidelity for speed: at 0.3
+    /// the learning environment steps 1.7x faster, but the three-agent T-intersection
+    /// succeeds in 39/60 episodes instead of 45/60 (docs/performance.md).
+    pub interval: f64,
 }
 
 impl Default for MultipleSolutions {
@@ -180,6 +187,7 @@ impl Default for MultipleSolutions {
             single_agent: true,
             goal_directed: true,
             merge_tolerance: 0.0,
+            interval: 0.0,
         }
     }
 }
@@ -406,6 +414,10 @@ impl IpgConfig {
         nonneg(
             "multiple_solutions.merge_tolerance",
             self.multiple_solutions.merge_tolerance,
+        )?;
+        nonneg(
+            "multiple_solutions.interval",
+            self.multiple_solutions.interval,
         )?;
         nonneg("obstacle_margin", self.obstacle_margin)?;
         nonneg("bounds_weight", self.bounds_weight)?;

@@ -15,13 +15,15 @@ use crate::geometry::Vec2;
 use crate::ilqr::{self, Workspace};
 
 impl IpgPlanner {
-    /// Initial control sequences (flattened, `T x 2N`) to solve from.
+    /// Initial control sequences (flattened, `T x 2N`) to solve from: the warm start
+    /// alone unless `explore`.
     pub(super) fn initialisations(
         &mut self,
         game: &Game,
         ids: &[AgentId],
         limits: &Limits,
         quiet_gap: f64,
+        explore: bool,
     ) -> Vec<(&'static str, Vec<f64>)> {
         let n = game.n();
         let t_len = self.cfg.horizon;
@@ -47,7 +49,7 @@ impl IpgPlanner {
         let m = self.cfg.multiple_solutions;
         // Far from everyone along the warm-started plan, the game is not yet an
         // interaction: one solve from the previous plan is as good as many.
-        if !m.enabled || (have_warm && quiet(game, &inits[0].1, quiet_gap)) {
+        if !m.enabled || (have_warm && (!explore || quiet(game, &inits[0].1, quiet_gap))) {
             return inits;
         }
         if have_warm {

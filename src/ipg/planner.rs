@@ -103,6 +103,7 @@ impl PlannerConfig for IpgConfig {
             solo: BlindConfig::default().build(ctx)?,
             was_alone: false,
             memory: Memory::default(),
+            explored: None,
         }))
     }
 }
@@ -127,6 +128,8 @@ pub struct IpgPlanner {
     was_alone: bool,
     /// Others last seen.
     memory: Memory,
+    /// When every initialisation was last solved (s) and with which players.
+    explored: Option<(f64, Vec<AgentId>)>,
 }
 
 /// An agent standing at its goal closer than this (m, surface to surface) makes an agent
@@ -343,6 +346,38 @@ impl IpgPlanner {
         plan
     }
 
+    /// Whether this step solves every initialisation (else the warm start alone): see
+    /// [`MultipleSolutions::interval`].
+    fn explores(&self, obs: &Observation<'_>, ids: &[AgentId], deadlock: bool) -> bool {
+        let interval = self.cfg.multiple_solutions.interval;
+        let Some((time, players)) = &self.explored else {
+            return true;
+        };
+        interval <= 0.0
+            || self.previous.is_empty()
+            || deadlock
+            || players.as_slice() != ids
+            // the goal-directed initialisation is for standstill, where iLQR cannot turn
+            || obs.ego.state.v.abs() < 0.1
+            // a step of rounding below the interval still counts as the interval
+            || obs.time - time >= interval - 1e-6 * obs.dt
+    }
+
+    /// Solves the game from `inits` (one workspace each) and picks a plan (see
+    /// [`pick`]): the reports and the pick.
+    fn solve(
+        &mut self,
+        game: &Game,
+        radii: &[f64],
+        inits: &[(&'static str, Vec<f64>)],
+    ) -> (Vec<ilqr::Report>, Option<(usize, bool)>) {
+        self.fit_workspaces(game, inits.len());
+        let wss = &mut self.workspaces[..inits.len()];
+        let (results, dropped) = solve_all(&self.cfg, self.radius, game, radii, inits, wss);
+        let picked = pick(game, &results, &dropped, &self.workspaces, radii);
+        (results, picked)
+    }
+
     /// Imagines the game with `neighbours`, solves it from every initialisation, and
     /// plans with the cheapest collision-free solution.
     fn play(
@@ -359,12 +394,19 @@ impl IpgPlanner {
         let radii: Vec<f64> = std::iter::once(obs.ego.radius)
             .chain(neighbours.iter().map(|&k| obs.others[k].radius))
             .collect();
-        let inits = self.initialisations(&game, &ids, &obs.ego.limits, d_safe + 1.0);
-        self.fit_workspaces(&game, inits.len());
-        let wss = &mut self.workspaces[..inits.len()];
-        let (results, dropped) = solve_all(&self.cfg, self.radius, &game, &radii, &inits, wss);
-        let Some((best, feasible)) = pick(&game, &results, &dropped, &self.workspaces, &radii)
-        else {
+        let explore = self.explores(obs, &ids, deadlock);
+        let gap = d_safe + 1.0;
+        let mut inits = self.initialisations(&game, &ids, &obs.ego.limits, gap, explore);
+        let (mut results, mut picked) = self.solve(&game, &radii, &inits);
+        if !explore && !matches!(picked, Some((_, true))) {
+            // The warm start alone found no collision-free plan: look everywhere now.
+            inits = self.initialisations(&game, &ids, &obs.ego.limits, gap, true);
+            (results, picked) = self.solve(&game, &radii, &inits);
+        }
+        if inits.len() > 1 {
+            self.explored = Some((obs.time, ids.clone()));
+        }
+        let Some((best, feasible)) = picked else {
             self.previous.clear();
             return Err(PlannerError(format!(
                 "ipg: every iLQR solve failed ({})",
@@ -429,5 +471,6 @@ impl Planner for IpgPlanner {
         self.memory.clear();
         self.previous.clear();
         self.deadlock.clear();
+        self.explored = None;
     }
 }

@@ -153,3 +153,47 @@ fn hard_constraints_run_through_the_augmented_lagrangian() {
         "{e}"
     );
 }
+
+/// Candidate counts of agent 0's IPG plans over one episode of the two-agent hallway
+/// with `multiple_solutions.interval` at `interval` (seconds), and whether it was safe.
+fn candidates_with_interval(interval: f64) -> (Vec<f64>, bool) {
+    let scene = with_planner(&format!(
+        "{{type: ipg, multiple_solutions: {{interval: {interval}}}}}"
+    ))
+    .unwrap();
+    let mut sim = scene.simulation().unwrap();
+    let mut counts = Vec::new();
+    sim.run(|sim| {
+        if let Some(c) = sim
+            .last_plan(ipgsim::AgentId(0))
+            .and_then(|p| p.diagnostic("candidates"))
+        {
+            counts.push(c);
+        }
+    });
+    let safe = sim.events().iter().all(|e| !e.kind.is_collision());
+    (counts, safe && sim.metrics()[0].reached_step.is_some())
+}
+
+#[test]
+fn exploring_less_often_solves_the_warm_start_alone_in_between() {
+    let (every_step, safe) = candidates_with_interval(0.0);
+    assert!(safe);
+    let (sparse, safe) = candidates_with_interval(0.5);
+    assert!(safe, "the agent still arrives without collision");
+    let explorations = |c: &[f64]| c.iter().filter(|&&k| k > 1.0).count();
+    assert!(explorations(&every_step) > 0);
+    // Between explorations only the warm start is solved, so at most every fifth
+    // interacting step of a steady approach explores (plus the forced ones).
+    let lone = sparse.iter().filter(|&&k| k == 1.0).count();
+    assert!(lone > explorations(&sparse), "{sparse:?}");
+    assert!(
+        explorations(&sparse) < explorations(&every_step),
+        "{sparse:?}"
+    );
+    let e = with_planner("{type: ipg, multiple_solutions: {interval: -1}}").unwrap_err();
+    assert_eq!(
+        e.path, "agents[0].planner.multiple_solutions.interval",
+        "{e}"
+    );
+}
