@@ -9,10 +9,13 @@
 //!
 //! Holonomic agents apply the velocity directly. Unicycle agents (the paper's baseline)
 //! prefer the first velocity of a single-agent trajectory optimisation to their goal (the
-//! `ipg` planner's iLQR with nobody else) and track the ORCA velocity with `(a, w)`.
+//! `ipg` planner's iLQR with nobody else) and track the ORCA velocity with `(a, w)`; with
+//! `nonholonomic` ([`nonholonomic`]) they choose it among the velocities they can track
+//! within a bound, with radii enlarged by that bound (Alonso-Mora et al. 2010).
 
 pub mod lines;
 pub mod lp2d;
+pub mod nonholonomic;
 pub mod socp;
 
 use serde::{Deserialize, Serialize};
@@ -25,6 +28,7 @@ use crate::planner::{
 use crate::route::plan_route;
 use crate::steering::track;
 pub use lines::{Body, Horizons, Line, Obstacles};
+pub use nonholonomic::{NonholonomicConfig, Trackable};
 pub use socp::{Disc, SolverCache};
 
 /// Which solver picks the velocity.
@@ -204,11 +208,15 @@ pub struct OrcaConfig {
     /// (true) or straight at the goal as RVO2's examples do (false). Default true; on open
     /// maps both are the same.
     pub follow_route: bool,
-    /// Unicycle tracking: turn-rate gain on heading error (1/s), > 0. Default 2.
+    /// Unicycle tracking without `nonholonomic`: turn-rate gain on heading error (1/s),
+    /// > 0. Default 2.
     pub heading_gain: f64,
     /// Extra radius the ego reasons with (m), >= 0: room for a unicycle that cannot follow
     /// the ORCA velocity exactly. Default 0 (RVO2).
     pub radius_margin: f64,
+    /// Unicycle agents: non-holonomic ORCA (trackable velocities, radii enlarged by the
+    /// tracking error). Default off.
+    pub nonholonomic: NonholonomicConfig,
 }
 
 /// The defaults, in one place (serde fills missing fields from here): RVO2's examples'.
@@ -225,6 +233,7 @@ impl Default for OrcaConfig {
             follow_route: true,
             heading_gain: 2.0,
             radius_margin: 0.0,
+            nonholonomic: NonholonomicConfig::default(),
         }
     }
 }
@@ -232,7 +241,8 @@ impl Default for OrcaConfig {
 impl OrcaConfig {
     /// Checks the parameters: horizons, `neighbor_dist`, `heading_gain` and `pref_speed`
     /// finite and > 0, `radius_margin` finite and >= 0, `max_neighbors` at least 1, and
-    /// `reachable` only with `solver: clarabel`. [`PlannerConfig::build`] calls it first.
+    /// `reachable` only with `solver: clarabel`, and [`NonholonomicConfig::validate`].
+    /// [`PlannerConfig::build`] calls it first.
     ///
     /// [`PlannerConfig::build`]: crate::planner::PlannerConfig::build
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -272,7 +282,7 @@ impl OrcaConfig {
                 "needs `solver: clarabel` (lp2d has no second cone)",
             ));
         }
-        Ok(())
+        self.nonholonomic.validate()
     }
 }
 
@@ -309,6 +319,16 @@ impl PlannerConfig for OrcaConfig {
                 "applies to unicycle agents; holonomic ones change velocity at once",
             ));
         }
+        if self.nonholonomic.enabled && ctx.dynamics == Dynamics::Holonomic {
+            return Err(ConfigError::new(
+                "nonholonomic.enabled",
+                "applies to unicycle agents; holonomic ones follow any velocity",
+            ));
+        }
+        let trackable = self
+            .nonholonomic
+            .enabled
+            .then(|| Trackable::new(&self.nonholonomic, &ctx.limits));
         Ok(Box::new(Orca {
             cfg: self.clone(),
             pref_speed: self
@@ -316,6 +336,7 @@ impl PlannerConfig for OrcaConfig {
                 .unwrap_or(ctx.limits.v_max)
                 .min(ctx.limits.v_max),
             reference,
+            trackable,
             obstacles: None,
             route: Vec::new(),
             next: 0,
@@ -323,6 +344,7 @@ impl PlannerConfig for OrcaConfig {
             statics: Vec::new(),
             neighbours: Vec::new(),
             lines: Vec::new(),
+            polygon: Vec::new(),
             solvers: SolverCache::default(),
             spare: None,
         }))
@@ -335,6 +357,8 @@ pub struct Orca {
     pref_speed: f64,
     /// Unicycle agents: the single-agent trajectory optimiser giving the preferred velocity.
     reference: Option<Box<dyn Planner>>,
+    /// Non-holonomic ORCA: the velocities this unicycle tracks within the tracking error.
+    trackable: Option<Trackable>,
     /// The map's obstacles as vertex chains, built on the first step.
     obstacles: Option<Obstacles>,
     route: Vec<Vec2>,
@@ -344,6 +368,8 @@ pub struct Orca {
     statics: Vec<Body>,
     neighbours: Vec<Body>,
     lines: Vec<Line>,
+    /// The trackable polygon's edges this step.
+    polygon: Vec<Line>,
     /// This agent's clarabel solvers, kept between steps.
     solvers: SolverCache,
     /// The plan of the step before, handed back by the world for reuse.
@@ -404,10 +430,16 @@ impl Planner for Orca {
         let obstacles = self
             .obstacles
             .get_or_insert_with(|| Obstacles::from_map(obs.map));
+        // Non-holonomic ORCA: every robot may stray `epsilon` from its holonomic disc, the
+        // others (taken to be alike) as well as the ego.
+        let epsilon = match &self.trackable {
+            Some(_) => self.cfg.nonholonomic.tracking_error,
+            None => 0.0,
+        };
         let body = Body {
             position: ego.state.position(),
             velocity: ego.velocity,
-            radius: ego.radius + self.cfg.radius_margin,
+            radius: ego.radius + self.cfg.radius_margin + epsilon,
         };
         let max_speed = ego.limits.v_max;
         let obst_range = self.cfg.time_horizon_obst * max_speed + ego.radius;
@@ -432,7 +464,7 @@ impl Planner for Orca {
             list.push(Body {
                 position: o.state.position(),
                 velocity,
-                radius: o.radius,
+                radius: o.radius + if o.is_static { 0.0 } else { epsilon },
             });
         }
         let h = Horizons {
@@ -449,6 +481,17 @@ impl Planner for Orca {
             &h,
             &mut self.lines,
         );
+        // The trackable polygon goes first and is kept hard, as obstacle lines are: a
+        // velocity the robot cannot track is no way out of a conflict.
+        let n_hard = match &self.trackable {
+            Some(t) => {
+                self.polygon.clear();
+                t.push_lines(ego.state.theta, &mut self.polygon);
+                self.lines.splice(0..0, self.polygon.iter().copied());
+                n_obst + self.polygon.len()
+            }
+            None => n_obst,
+        };
 
         let preferred = match ego.dynamics {
             Dynamics::Holonomic => self.holonomic_preference(obs),
@@ -461,7 +504,7 @@ impl Planner for Orca {
         let (v, how, why) = select_velocity_cached(
             self.cfg.solver,
             &self.lines,
-            n_obst,
+            n_hard,
             max_speed,
             preferred,
             reach,
@@ -470,9 +513,13 @@ impl Planner for Orca {
         if let Some(why) = &why {
             tracing::debug!(agent = ego.id.0, "orca: {why}");
         }
-        let control = match ego.dynamics {
-            Dynamics::Holonomic => Control::Velocity { vx: v.x, vy: v.y },
-            Dynamics::Unicycle => {
+        let control = match (ego.dynamics, &self.trackable) {
+            (Dynamics::Holonomic, _) => Control::Velocity { vx: v.x, vy: v.y },
+            (Dynamics::Unicycle, Some(t)) => {
+                let (a, w) = t.control(&ego.state, v, &ego.limits, obs.dt);
+                Control::Unicycle { a, w }
+            }
+            (Dynamics::Unicycle, None) => {
                 let speed = v.norm();
                 let (heading, v_des) = if speed > 1e-9 {
                     let h = v.y.atan2(v.x);
