@@ -1,6 +1,7 @@
 # ORCA, the paper's baseline: a unicycle pedestrian whose preferred velocity follows a
 # single-agent trajectory optimisation to its goal (the ipg planner's iLQR with nobody
-# else), made reciprocally collision-free by ORCA and tracked with (a, w).
+# else), made reciprocally collision-free by non-holonomic ORCA (Alonso-Mora et al. 2010):
+# it chooses among the velocities it can track within 0.1 m, with radii enlarged by that.
 # Same body and limits as agents/ipg.yaml, so the two compare like for like.
 description: unicycle ORCA (the paper's baseline), reference path by single-agent iLQR
 radius: 0.35            # m
@@ -20,5 +21,7 @@ planner:
   neighbor_dist: 5.0      # m
   max_neighbors: 10
   solver: clarabel
-  reachable: true         # keep the chosen velocity within one step of acceleration
-  radius_margin: 0.05     # m, room for tracking the ORCA velocity with a unicycle
+  nonholonomic:
+    enabled: true
+    tracking_error: 0.1   # m, the radius every robot is enlarged by
+    tracking_time: 0.4    # s, to turn onto the chosen velocity's heading

@@ -430,16 +430,22 @@ impl Planner for Orca {
         let obstacles = self
             .obstacles
             .get_or_insert_with(|| Obstacles::from_map(obs.map));
-        // Non-holonomic ORCA: every robot may stray `epsilon` from its holonomic disc, the
-        // others (taken to be alike) as well as the ego.
-        let epsilon = match &self.trackable {
-            Some(_) => self.cfg.nonholonomic.tracking_error,
-            None => 0.0,
+        // Non-holonomic ORCA: every robot may stray `stray` from its holonomic disc, the
+        // others (taken to be alike) as well as the ego, so a moving pair keeps both
+        // strays apart and a standing agent the ego's. Walls get the tracking error alone:
+        // with the one-step term as well a 1.2 m passage leaves almost no room, and fewer
+        // episodes succeed with no fewer wall contacts (docs/planners.md).
+        let (wall_margin, stray) = match &self.trackable {
+            Some(t) => {
+                let e = self.cfg.nonholonomic.tracking_error;
+                (e, t.stray_bound(e, ego.limits.v_max, obs.dt))
+            }
+            None => (0.0, 0.0),
         };
         let body = Body {
             position: ego.state.position(),
             velocity: ego.velocity,
-            radius: ego.radius + self.cfg.radius_margin + epsilon,
+            radius: ego.radius + self.cfg.radius_margin + wall_margin,
         };
         let max_speed = ego.limits.v_max;
         let obst_range = self.cfg.time_horizon_obst * max_speed + ego.radius;
@@ -464,7 +470,8 @@ impl Planner for Orca {
             list.push(Body {
                 position: o.state.position(),
                 velocity,
-                radius: o.radius + if o.is_static { 0.0 } else { epsilon },
+                // The ego's body already carries `wall_margin`.
+                radius: o.radius - wall_margin + if o.is_static { stray } else { 2.0 * stray },
             });
         }
         let h = Horizons {

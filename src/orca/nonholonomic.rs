@@ -79,11 +79,7 @@ impl NonholonomicConfig {
 /// whose arc ends nearest the holonomic point (1 straight ahead, 0 straight behind).
 fn speed_ratio(theta: f64) -> f64 {
     let half = 0.5 * theta.abs();
-    if half < 1e-6 {
-        1.0
-    } else {
-        half / half.tan()
-    }
+    if half < 1e-6 { 1.0 } else { half / half.tan() }
 }
 
 /// Time to align with heading difference `theta` (s): `T`, or longer when `w_max` is.
@@ -91,26 +87,27 @@ fn align_time(theta: f64, tracking_time: f64, w_max: f64) -> f64 {
     tracking_time.max(theta.abs() / w_max)
 }
 
-/// The largest tracking error over the turn, per unit `|u| T_a` (dimensionless): the
-/// holonomic point `tau u` against the arc of speed `k |u|` turning through `theta tau`.
-/// After the turn the robot moves with `u` and the error stays. Sampled, not assumed at
-/// the end: the arc may bulge farther from the line before.
-fn unit_error(theta: f64) -> f64 {
-    let k = speed_ratio(theta);
-    let (s, c) = theta.sin_cos();
-    (1..=64)
-        .map(|i| {
-            let tau = f64::from(i) / 64.0;
-            // Arc of unit speed and turn theta over unit time, up to tau.
-            let arc = if theta.abs() < 1e-9 {
-                Vec2::new(tau, 0.0)
-            } else {
-                let a = theta * tau;
-                Vec2::new(a.sin() / theta, (1.0 - a.cos()) / theta)
-            };
-            (Vec2::new(c, s) * tau - arc * k).norm()
-        })
-        .fold(0.0, f64::max)
+/// The largest tracking error per unit `|u|` (s) when the controller, replanning all the
+/// while, tracks a fixed `u` at heading difference `theta` from the speed it asks for: the
+/// closed loop integrated on fine steps (the paper's constant turn is not what a
+/// replanning controller does: its heading error decays, and the error grows past the
+/// paper's bound). The error is linear in `|u|`, so unit speed suffices.
+fn unit_error(theta: f64, tracking_time: f64, w_max: f64) -> f64 {
+    let h = 1e-3;
+    let (target, steps) = (
+        theta,
+        ((8.0 * tracking_time + theta.abs() / w_max) / h) as usize,
+    );
+    let (mut p, mut phi, mut worst) = (Vec2::zeros(), 0.0_f64, 0.0_f64);
+    let u = Vec2::new(target.cos(), target.sin());
+    for k in 1..=steps {
+        let err = target - phi;
+        let v = speed_ratio(err);
+        p += h * v * Vec2::new(phi.cos(), phi.sin());
+        phi += h * err / align_time(err, tracking_time, w_max);
+        worst = worst.max((u * (k as f64 * h) - p).norm());
+    }
+    worst
 }
 
 /// The trackable velocities of one robot: a convex polygon in its own frame (x ahead),
@@ -132,8 +129,7 @@ impl Trackable {
         let mut radius: Vec<f64> = (0..n)
             .map(|i| {
                 let theta = wrap_angle(std::f64::consts::TAU * i as f64 / n as f64);
-                let t = align_time(theta, cfg.tracking_time, limits.w_max);
-                let e = unit_error(theta) * t;
+                let e = unit_error(theta, cfg.tracking_time, limits.w_max);
                 if e <= 0.0 {
                     limits.v_max
                 } else {
@@ -176,6 +172,19 @@ impl Trackable {
     /// straight ahead.
     pub fn vertices(&self) -> &[Vec2] {
         &self.vertices
+    }
+
+    /// How far the robot may stray from its holonomic disc's centre (m): `tracking_error`,
+    /// or more when one step `dt` of explicit Euler, which moves the robot with its current
+    /// velocity (forward, at most `v_max`) rather than the chosen one, strays farther.
+    pub fn stray_bound(&self, tracking_error: f64, v_max: f64, dt: f64) -> f64 {
+        let current = Vec2::new(v_max.max(0.0), 0.0);
+        let one_step = self
+            .vertices
+            .iter()
+            .map(|&u| (u - current).norm().max(u.norm()))
+            .fold(0.0, f64::max);
+        tracking_error.max(dt * one_step)
     }
 
     /// Appends the polygon's edges for a robot heading `theta` (rad) to `out` as lines

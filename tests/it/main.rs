@@ -12,6 +12,7 @@ mod ipg_behaviour;
 mod ipg_parameters;
 mod layers;
 mod orca;
+mod orca_nonholonomic;
 mod outputs;
 mod paper_tables;
 mod perception;
