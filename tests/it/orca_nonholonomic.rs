@@ -7,7 +7,8 @@ use ipgsim::dynamics::{Control, Dynamics, Limits, State};
 use ipgsim::geometry::Vec2;
 use ipgsim::orca::{NonholonomicConfig, Trackable};
 
-/// The unicycle profile's limits (agents/orca.yaml).
+/// The unicycle profile's limits, as agents/orca.yaml writes them (w_max 1.5708, not pi/2).
+#[allow(clippy::approx_constant)]
 const LIMITS: Limits = Limits {
     v_min: -0.5,
     v_max: 1.2,
@@ -139,7 +140,7 @@ fn robots_stay_within_the_tracking_error_of_their_planned_discs() {
             let before: Vec<Vec2> = sim.world().states.iter().map(|s| s.position()).collect();
             let dt = sim.settings().dt;
             let going = sim.step();
-            for i in 0..n {
+            for (i, &from) in before.iter().enumerate().take(n) {
                 let Some(plan) = sim.last_plan(ipgsim::AgentId(i)) else {
                     continue;
                 };
@@ -147,7 +148,7 @@ fn robots_stay_within_the_tracking_error_of_their_planned_discs() {
                     plan.diagnostic("vx").unwrap(),
                     plan.diagnostic("vy").unwrap(),
                 );
-                let planned = before[i] + u * dt;
+                let planned = from + u * dt;
                 let d = (sim.world().states[i].position() - planned).norm();
                 worst = worst.max(d);
                 steps += 1;
@@ -180,7 +181,7 @@ fn bad_nonholonomic_parameters_name_the_field() {
                 "  - {{profile: orca, planner: {{type: orca, nonholonomic: {{enabled: true, {field}: {value}}}}}, start: {{position: [0, 0]}}, goal: {{position: [5, 0]}}}}\n"
             ),
         );
-        let err = scene(&text).err().expect("must be rejected").to_string();
+        let err = scene(&text).expect_err("must be rejected").to_string();
         assert!(
             err.contains(&format!("nonholonomic.{field}")) && err.contains("test.yaml:"),
             "{field}: {value}: {err}"
@@ -191,6 +192,6 @@ fn bad_nonholonomic_parameters_name_the_field() {
         "",
         "  - {profile: orca_holonomic, planner: {type: orca, nonholonomic: {enabled: true}}, start: {position: [0, 0]}, goal: {position: [5, 0]}}\n",
     );
-    let err = scene(&text).err().expect("must be rejected").to_string();
+    let err = scene(&text).expect_err("must be rejected").to_string();
     assert!(err.contains("nonholonomic.enabled"), "{err}");
 }
