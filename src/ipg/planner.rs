@@ -186,7 +186,10 @@ impl IpgPlanner {
             !o.is_static
                 && (o.state.position() - ego.state.position()).norm() < self.cfg.safety_distance
         });
-        if crowded {
+        // The tracking law drives straight at the goal: not past a wall corner (a goal just
+        // around the end of a wall is left to the game, which keeps off walls).
+        let p = ego.state.position();
+        if crowded || !crate::route::segment_is_clear(obs.map, p, ego.goal.position(), ego.radius) {
             return None;
         }
         let s = ego.state;
@@ -200,7 +203,10 @@ impl IpgPlanner {
                 crate::steering::approach_speed(ego.limits.v_max, dist, err, ego.limits.a_max),
             )
         };
-        let (a, w) = crate::steering::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
+        let (mut a, mut w) = crate::steering::track(&s, heading, v, 3.0, &ego.limits, obs.dt);
+        if self.cfg.safety_filter {
+            (a, w) = safe_control(obs, (a, w));
+        }
         self.previous.clear();
         let mut plan = Plan::control(Control::Unicycle { a, w }).with_status("arrival");
         plan.diagnostics = vec![("distance_to_goal", dist)];
