@@ -162,6 +162,22 @@ pub fn plan_route(
     vec![goal]
 }
 
+/// A route on which a body of radius `clearance` (m) gets from `start` to `goal` without
+/// touching anything, or `None` when there is none: the straight line, else a search over
+/// the whole map's grid (start and goal count as reachable even where they sit closer to a
+/// wall). The waypoints after `start`, ending with `goal`. Unlike [`plan_route`] it does
+/// not fall back to a smaller clearance or the straight line. The grid has at most
+/// `MAX_CELLS_PER_SIDE` cells a side, so on large maps a gap much narrower than a cell may
+/// be missed.
+pub fn route_keeping(map: &Map, start: Vec2, goal: Vec2, clearance: f64) -> Option<Vec<Vec2>> {
+    if segment_is_clear(map, start, goal, clearance) {
+        return Some(vec![goal]);
+    }
+    let b = map.boundary;
+    let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
+    grid_route(map, &b, start, goal, clearance, cell)
+}
+
 fn grid_route(
     map: &Map,
     b: &Aabb,

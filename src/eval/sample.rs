@@ -8,11 +8,14 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::geometry::{Aabb, Vec2};
+use crate::geometry::{Aabb, Shape, Vec2};
+use crate::map::{Map, Obstacle};
 use crate::planner::PlannerConfig;
+use crate::route::{plan_route, route_keeping};
 use crate::scene::{
     AgentEntry, GoalEntry, LimitsPatch, Profile, Scene, SceneError, SceneFile, StartEntry,
 };
+use crate::sim::OnGoal;
 
 /// Clearance kept from walls and obstacles by sampled starts and goals (m).
 pub const WALL_MARGIN: f64 = 0.05;
@@ -142,16 +145,32 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
     let mut rng = stream(seed);
     let mut failure = None;
     let mut agents = None;
+    let mut blocked = None;
     for _ in 0..MAX_CONFIGURATIONS {
         match configuration(spec, &templates, &profiles, scene, &zones, n, &mut rng) {
-            Ok(a) => {
-                agents = Some(a);
-                break;
-            }
+            Ok((a, radii)) => match parked_blocker(scene, &a, &radii) {
+                Some(pair) => blocked = Some(pair),
+                None => {
+                    agents = Some(a);
+                    break;
+                }
+            },
             Err(f) => failure = Some(f),
         }
     }
     let Some(agents) = agents else {
+        if let Some((k, j)) = blocked.filter(|_| failure.is_none()) {
+            return Err(bad(
+                scene,
+                "on_goal",
+                format!(
+                    "in all {MAX_CONFIGURATIONS} configurations drawn some agent cannot reach its goal \
+                     while the others stand on theirs (last: agent {j}'s goal blocks agent {k}); \
+                     with `on_goal: stay` arrived agents are obstacles: use `on_goal: remove` or \
+                     wider zones"
+                ),
+            ));
+        }
         let (k, what, zone, r) = failure.expect("at least one attempt");
         return Err(bad(
             scene,
@@ -229,7 +248,7 @@ fn configuration(
     zones: &[(&String, &Aabb)],
     n: usize,
     rng: &mut ChaCha8Rng,
-) -> Result<Vec<AgentEntry>, NoRoom> {
+) -> Result<(Vec<AgentEntry>, Vec<f64>), NoRoom> {
     // Start zones go round a shuffled list of the zones, so agents come from as many
     // sides as possible (two agents in a hallway always meet head-on).
     let mut order: Vec<usize> = Vec::new();
@@ -319,7 +338,80 @@ fn configuration(
         };
         agents.push(e);
     }
-    Ok(agents)
+    let radii = placed.iter().step_by(2).map(|&(_, r)| r).collect();
+    Ok((agents, radii))
+}
+
+/// Under `on_goal: stay` (`radii` the agents' radii, m) an arrived agent is an obstacle
+/// for good, so a goal that stands in the only way of another agent (in a lane one body
+/// wide) makes the configuration unsolvable whenever its owner arrives first. Each agent
+/// must be able to reach its goal with every other agent standing on its own: the first
+/// `(agent, an agent whose goal is in its way)` that cannot, or `None`. Goals are put on
+/// the map only as a route comes near them (then the route is sought again), so the
+/// common case costs one route per agent.
+fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option<(usize, usize)> {
+    if scene.file.on_goal != OnGoal::Stay || agents.len() < 2 {
+        return None;
+    }
+    let point = |p: [f64; 2]| Vec2::new(p[0], p[1]);
+    let map = &scene.map;
+    for (k, e) in agents.iter().enumerate() {
+        let (start, goal, r) = (point(e.start.position), point(e.goal.position), radii[k]);
+        let mut route = vec![start];
+        route.extend(plan_route(map, start, goal, r + 0.1, r));
+        let mut on_map: Vec<usize> = Vec::new();
+        let mut obstacles = map.obstacles.clone();
+        loop {
+            // Goals the route touches that are not yet on the map.
+            let touched: Vec<usize> = (0..agents.len())
+                .filter(|&j| j != k && !on_map.contains(&j))
+                .filter(|&j| {
+                    polyline_distance(point(agents[j].goal.position), &route) < r + radii[j]
+                })
+                .collect();
+            if touched.is_empty() {
+                break;
+            }
+            for &j in &touched {
+                let shape = Shape::Circle {
+                    center: agents[j].goal.position,
+                    radius: radii[j],
+                };
+                if let Ok(ob) = Obstacle::new(None, shape) {
+                    obstacles.push(ob);
+                }
+            }
+            on_map.extend(&touched);
+            let with_goals = Map::new(map.boundary, obstacles.clone());
+            match route_keeping(&with_goals, start, goal, r) {
+                Some(way) => {
+                    route = vec![start];
+                    route.extend(way);
+                }
+                None => return Some((k, touched[0])),
+            }
+        }
+    }
+    None
+}
+
+/// Distance from `p` to the polyline through `points` (`points` not empty).
+fn polyline_distance(p: Vec2, points: &[Vec2]) -> f64 {
+    if points.len() == 1 {
+        return (p - points[0]).norm();
+    }
+    points
+        .windows(2)
+        .map(|w| {
+            let (a, ab) = (w[0], w[1] - w[0]);
+            let t = if ab.norm_squared() > 0.0 {
+                ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (a + ab * t)).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// A uniform point in `zone` where a body of radius `r` clears walls, obstacles and the

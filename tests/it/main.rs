@@ -23,6 +23,7 @@ mod replay_outputs;
 mod replay_render;
 mod routes;
 mod rvo2_replay;
+mod sampled_goals_leave_a_way;
 mod scenes;
 mod stepping;
 mod validation;
