@@ -96,4 +96,7 @@ pub struct AgentSpec {
     pub goal: Goal,
     /// What the agent can see of others.
     pub perception: Perception,
+    /// Whether its planner reacts to others (`PlannerConfig::reacts_to_others`); others
+    /// observe it. Default (scenes): from the planner.
+    pub reactive: bool,
 }

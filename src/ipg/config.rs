@@ -82,6 +82,14 @@ pub struct IpgConfig {
     /// turning as planned, straight, or fully to either side, whichever first can (not in
     /// the paper). Default true.
     pub safety_filter: bool,
+    /// Agents known not to react to others (`blind` ones: their planner says so) are
+    /// imagined keeping their speed and heading (their inputs weigh
+    /// `NON_REACTIVE_INPUT_WEIGHT` in the game), so giving way is the ego's alone. False
+    /// plays them as cooperative players, as the paper does every agent. (The safety
+    /// filter still expects everyone to brake: expecting them to keep going left the ego
+    /// no safe manoeuvre more often, and the fallback then drove it into them.) Not in
+    /// the paper. Default true.
+    pub predict_non_reactive: bool,
     /// With nobody to play with, follow the route to the goal with the `blind` tracking
     /// law (true) or still solve the single-agent problem (false). Default true.
     pub track_when_alone: bool,
@@ -132,6 +140,7 @@ impl Default for IpgConfig {
             arrival_distance: 1.0,
             hard_constraints: HardConstraints::default(),
             safety_filter: true,
+            predict_non_reactive: true,
             track_when_alone: true,
             route_guidance: true,
             memory: 2.0,

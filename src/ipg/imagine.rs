@@ -10,6 +10,11 @@ use crate::geometry::{Shape, Vec2};
 use crate::planner::Observation;
 use crate::route::CostToGo;
 
+/// Input weight of an agent known not to react, in the game (`predict_non_reactive`):
+/// against the safety weight (40) and goal weights (0.05) of the profile, its imagined
+/// controls stay within about 1% of none.
+pub const NON_REACTIVE_INPUT_WEIGHT: f64 = 1.0e4;
+
 impl IpgPlanner {
     /// Where each player (ego first, then `neighbours`) is pulled: its (estimated) goal,
     /// or with route guidance a stand-in goal along its route.
@@ -74,11 +79,18 @@ impl IpgPlanner {
         }];
         for (n, &k) in neighbours.iter().enumerate() {
             let o = &obs.others[k];
+            // An agent known not to react keeps its speed and heading: inputs so costly
+            // that giving way is the ego's alone.
+            let r = if cfg.predict_non_reactive && !o.reactive {
+                [NON_REACTIVE_INPUT_WEIGHT; 2]
+            } else {
+                cfg.input_weights
+            };
             agents.push(GameAgent {
                 x0: to4(o.state),
                 goal: goal_state(o.state, goals[n + 1], o.goal_estimate.heading),
                 q: cfg.goal_weights,
-                r: cfg.input_weights,
+                r,
                 qf,
                 // Others are imagined with the ego's limits, shrunk when conservative.
                 bounds: bounds(&ego.limits, factor),

@@ -37,8 +37,9 @@ use crate::route::CostToGo;
 /// The strategies of the `ipg` planner that `ipgsim eval --ablate` can switch off
 /// (paper, Appendix B): `multiple_solutions`, `adaptive_safety`, `conservative`,
 /// `deadlock` (detection and resolution), `randomize` (per-agent parameter ranges), and
-/// two of ours: `safety_filter` (the braking check on the first control) and `memory`
-/// (others remembered out of sight).
+/// three of ours: `safety_filter` (the braking check on the first control), `memory`
+/// (others remembered out of sight) and `predict_non_reactive` (agents known not to react
+/// imagined keeping their way).
 pub const STRATEGIES: &[&str] = &[
     "multiple_solutions",
     "adaptive_safety",
@@ -47,6 +48,7 @@ pub const STRATEGIES: &[&str] = &[
     "randomize",
     "safety_filter",
     "memory",
+    "predict_non_reactive",
 ];
 
 #[typetag::serde(name = "ipg")]
@@ -65,6 +67,7 @@ impl PlannerConfig for IpgConfig {
             "randomize" => c.randomize = Randomize::default(),
             "safety_filter" => c.safety_filter = false,
             "memory" => c.memory = 0.0,
+            "predict_non_reactive" => c.predict_non_reactive = false,
             _ => return None,
         }
         Some(std::sync::Arc::new(c))

@@ -42,6 +42,10 @@ impl Default for BlindConfig {
 
 #[typetag::serde(name = "blind")]
 impl PlannerConfig for BlindConfig {
+    fn reacts_to_others(&self) -> bool {
+        false
+    }
+
     fn build(&self, ctx: &BuildContext<'_>) -> Result<Box<dyn Planner>, ConfigError> {
         if let Some(s) = self.speed
             && !(s > 0.0)

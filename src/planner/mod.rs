@@ -52,6 +52,9 @@ pub struct ObservedAgent {
     pub goal_estimate: Goal,
     /// True once it reached its goal or was frozen: it will not move again.
     pub is_static: bool,
+    /// False when its planner is known not to react to others (a `blind` agent,
+    /// [`PlannerConfig::reacts_to_others`]): it keeps to its own way whatever the ego does.
+    pub reactive: bool,
 }
 
 /// What a planner gets each step: one consistent snapshot of the world.
@@ -216,6 +219,13 @@ pub trait PlannerConfig: std::fmt::Debug + Send + Sync {
     /// (for ablations). Default: none.
     fn strategies(&self) -> &'static [&'static str] {
         &[]
+    }
+
+    /// Whether agents with this planner react to others. `false` (as for `blind`) lets
+    /// planners that reason about others (the `ipg` planner's `predict_non_reactive`)
+    /// expect the agent to keep to its own way whatever they do. Default: true.
+    fn reacts_to_others(&self) -> bool {
+        true
     }
 }
 

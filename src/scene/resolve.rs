@@ -328,6 +328,7 @@ impl Resolver<'_> {
                 limits,
                 goal,
                 perception,
+                reactive: planner.reacts_to_others(),
             },
             start,
             planner,

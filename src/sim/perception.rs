@@ -53,6 +53,7 @@ pub(super) fn fill_bodies(w: &World, bodies: &mut Vec<ObservedAgent>) {
                 radius: spec.radius,
                 goal_estimate: spec.goal,
                 is_static: *status != AgentStatus::Active,
+                reactive: spec.reactive,
             }),
     );
 }

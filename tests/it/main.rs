@@ -11,6 +11,7 @@ mod hard_constraints;
 mod ipg_behaviour;
 mod ipg_parameters;
 mod layers;
+mod non_reactive_agents;
 mod orca;
 mod orca_nonholonomic;
 mod outputs;

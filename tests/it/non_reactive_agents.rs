@@ -1,0 +1,73 @@
+//! Agents known not to react (`blind`): others observe them as such, and an IPG agent
+//! imagines them keeping their speed and heading (`predict_non_reactive`) instead of
+//! giving way in its game, which it does for cooperative agents.
+
+use crate::common::{open_scene, scene};
+use ipgsim::AgentId;
+use ipgsim::dynamics::State;
+
+/// An IPG agent at the origin heading east and, 4 m ahead, `other` coming west at 1 m/s
+/// slightly off the line; the IPG agent's `predict_non_reactive` is `predict`.
+fn head_on(other: &str, predict: bool) -> String {
+    open_scene(
+        "",
+        &format!(
+            "  - {{profile: ipg, planner: {{type: ipg, predict_non_reactive: {predict}}}, start: {{position: [0, 0], heading: 0}}, goal: {{position: [8, 0]}}}}\n\
+             \x20 - {{profile: {other}, start: {{position: [4, 0.1], heading: 3.14159, speed: 1.0}}, goal: {{position: [-6, 0.1]}}}}\n"
+        ),
+    )
+}
+
+/// The IPG agent's prediction of the other after its first plan: the predicted states.
+fn first_prediction(yaml: &str) -> Vec<State> {
+    let s = scene(yaml).unwrap();
+    let mut sim = s.simulation().unwrap();
+    sim.step();
+    let plan = sim.last_plan(AgentId(0)).expect("a plan");
+    let p = plan
+        .predictions
+        .iter()
+        .find(|p| p.agent == AgentId(1))
+        .expect("a prediction of the other");
+    p.states.clone()
+}
+
+/// How far the predicted states depart from keeping the first one's speed and heading:
+/// the largest of the sideways distance from its line (m) and the change of speed (m/s).
+fn departure_from_straight(states: &[State]) -> f64 {
+    let s0 = states[0];
+    let (c, n) = (s0.theta.cos(), s0.theta.sin());
+    states
+        .iter()
+        .map(|s| {
+            let sideways = ((s.x - s0.x) * n - (s.y - s0.y) * c).abs();
+            sideways.max((s.v - s0.v).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn blind_agents_are_observed_as_not_reacting_and_ipg_ones_as_reacting() {
+    for (other, reactive) in [("blind", false), ("ipg", true)] {
+        let s = scene(&head_on(other, true)).unwrap();
+        assert_eq!(s.agents[1].spec.reactive, reactive, "{other}");
+        assert!(s.agents[0].spec.reactive);
+        let mut sim = s.simulation().unwrap();
+        sim.step();
+        let seen = sim.observed_agents(AgentId(0)).unwrap();
+        let o = seen.iter().find(|o| o.id == AgentId(1)).expect("in view");
+        assert_eq!(o.reactive, reactive, "{other}");
+    }
+}
+
+#[test]
+fn ipg_imagines_a_blind_agent_keeping_its_way_and_a_cooperative_one_giving_way() {
+    let blind = departure_from_straight(&first_prediction(&head_on("blind", true)));
+    let played = departure_from_straight(&first_prediction(&head_on("blind", false)));
+    let cooperative = departure_from_straight(&first_prediction(&head_on("ipg", true)));
+    assert!(blind < 0.01, "blind agent predicted {blind} m off its way");
+    assert!(
+        played > 0.08 && cooperative > 0.08,
+        "played as cooperative, the other gives way in the game: {played} m, {cooperative} m"
+    );
+}
