@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{Aabb, Shape, Vec2};
-use crate::map::{Map, Obstacle};
+use crate::map::Obstacle;
 use crate::planner::PlannerConfig;
 use crate::route::{plan_route, route_keeping};
 use crate::scene::{
@@ -254,6 +254,7 @@ fn configuration(
     let mut order: Vec<usize> = Vec::new();
     let mut placed: Vec<(Vec2, f64)> = Vec::new();
     let mut agents = Vec::with_capacity(n);
+    let mut radii = Vec::with_capacity(n);
     for k in 0..n {
         let template = &templates[k % templates.len()];
         let mut e = template.clone();
@@ -337,8 +338,8 @@ fn configuration(
             ..template.goal
         };
         agents.push(e);
+        radii.push(r);
     }
-    let radii = placed.iter().step_by(2).map(|&(_, r)| r).collect();
     Ok((agents, radii))
 }
 
@@ -354,64 +355,50 @@ fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option
         return None;
     }
     let point = |p: [f64; 2]| Vec2::new(p[0], p[1]);
-    let map = &scene.map;
+    // Every goal as the disc its agent will occupy.
+    let discs: Vec<Option<Obstacle>> = agents
+        .iter()
+        .zip(radii)
+        .map(|(e, &radius)| {
+            let shape = Shape::Circle {
+                center: e.goal.position,
+                radius,
+            };
+            Obstacle::new(None, shape).ok()
+        })
+        .collect();
     for (k, e) in agents.iter().enumerate() {
         let (start, goal, r) = (point(e.start.position), point(e.goal.position), radii[k]);
         let mut route = vec![start];
-        route.extend(plan_route(map, start, goal, r + 0.1, r));
-        let mut on_map: Vec<usize> = Vec::new();
-        let mut obstacles = map.obstacles.clone();
+        route.extend(plan_route(&scene.map, start, goal, r + 0.1, r));
+        let mut map = (*scene.map).clone();
+        let mut on_map = vec![false; agents.len()];
+        on_map[k] = true;
         loop {
             // Goals the route touches that are not yet on the map.
             let touched: Vec<usize> = (0..agents.len())
-                .filter(|&j| j != k && !on_map.contains(&j))
+                .filter(|&j| !on_map[j])
                 .filter(|&j| {
-                    polyline_distance(point(agents[j].goal.position), &route) < r + radii[j]
+                    discs[j].as_ref().is_some_and(|d| {
+                        route.windows(2).any(|w| d.segment_distance(w[0], w[1]) < r)
+                    })
                 })
                 .collect();
-            if touched.is_empty() {
+            let Some(&first) = touched.first() else {
                 break;
-            }
+            };
             for &j in &touched {
-                let shape = Shape::Circle {
-                    center: agents[j].goal.position,
-                    radius: radii[j],
-                };
-                if let Ok(ob) = Obstacle::new(None, shape) {
-                    obstacles.push(ob);
-                }
+                on_map[j] = true;
+                map.obstacles.extend(discs[j].clone());
             }
-            on_map.extend(&touched);
-            let with_goals = Map::new(map.boundary, obstacles.clone());
-            match route_keeping(&with_goals, start, goal, r) {
-                Some(way) => {
-                    route = vec![start];
-                    route.extend(way);
-                }
-                None => return Some((k, touched[0])),
-            }
+            let Some(way) = route_keeping(&map, start, goal, r) else {
+                return Some((k, first));
+            };
+            route.truncate(1);
+            route.extend(way);
         }
     }
     None
-}
-
-/// Distance from `p` to the polyline through `points` (`points` not empty).
-fn polyline_distance(p: Vec2, points: &[Vec2]) -> f64 {
-    if points.len() == 1 {
-        return (p - points[0]).norm();
-    }
-    points
-        .windows(2)
-        .map(|w| {
-            let (a, ab) = (w[0], w[1] - w[0]);
-            let t = if ab.norm_squared() > 0.0 {
-                ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (p - (a + ab * t)).norm()
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// A uniform point in `zone` where a body of radius `r` clears walls, obstacles and the

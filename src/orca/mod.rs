@@ -329,6 +329,18 @@ impl PlannerConfig for OrcaConfig {
             .nonholonomic
             .enabled
             .then(|| Trackable::new(&self.nonholonomic, &ctx.limits));
+        // Non-holonomic ORCA: every robot may stray `stray` from its holonomic disc, the
+        // others (taken to be alike) as well as the ego, so a moving pair keeps both
+        // strays apart and a standing agent the ego's. Walls get the tracking error alone:
+        // with the one-step term as well a 1.2 m passage leaves almost no room, and fewer
+        // episodes succeed with no fewer wall contacts (docs/planners.md).
+        let tracking_margins = match &trackable {
+            Some(t) => {
+                let e = self.nonholonomic.tracking_error;
+                (e, t.stray_bound(e, ctx.limits.v_max, ctx.dt))
+            }
+            None => (0.0, 0.0),
+        };
         Ok(Box::new(Orca {
             cfg: self.clone(),
             pref_speed: self
@@ -337,6 +349,7 @@ impl PlannerConfig for OrcaConfig {
                 .min(ctx.limits.v_max),
             reference,
             trackable,
+            tracking_margins,
             obstacles: None,
             route: Vec::new(),
             next: 0,
@@ -359,6 +372,8 @@ pub struct Orca {
     reference: Option<Box<dyn Planner>>,
     /// Non-holonomic ORCA: the velocities this unicycle tracks within the tracking error.
     trackable: Option<Trackable>,
+    /// Non-holonomic ORCA's (wall margin, stray bound) (m); zeros without it.
+    tracking_margins: (f64, f64),
     /// The map's obstacles as vertex chains, built on the first step.
     obstacles: Option<Obstacles>,
     route: Vec<Vec2>,
@@ -430,18 +445,7 @@ impl Planner for Orca {
         let obstacles = self
             .obstacles
             .get_or_insert_with(|| Obstacles::from_map(obs.map));
-        // Non-holonomic ORCA: every robot may stray `stray` from its holonomic disc, the
-        // others (taken to be alike) as well as the ego, so a moving pair keeps both
-        // strays apart and a standing agent the ego's. Walls get the tracking error alone:
-        // with the one-step term as well a 1.2 m passage leaves almost no room, and fewer
-        // episodes succeed with no fewer wall contacts (docs/planners.md).
-        let (wall_margin, stray) = match &self.trackable {
-            Some(t) => {
-                let e = self.cfg.nonholonomic.tracking_error;
-                (e, t.stray_bound(e, ego.limits.v_max, obs.dt))
-            }
-            None => (0.0, 0.0),
-        };
+        let (wall_margin, stray) = self.tracking_margins;
         let body = Body {
             position: ego.state.position(),
             velocity: ego.velocity,

@@ -94,14 +94,11 @@ fn align_time(theta: f64, tracking_time: f64, w_max: f64) -> f64 {
 /// paper's bound). The error is linear in `|u|`, so unit speed suffices.
 fn unit_error(theta: f64, tracking_time: f64, w_max: f64) -> f64 {
     let h = 1e-3;
-    let (target, steps) = (
-        theta,
-        ((8.0 * tracking_time + theta.abs() / w_max) / h) as usize,
-    );
+    let steps = ((8.0 * tracking_time + theta.abs() / w_max) / h) as usize;
     let (mut p, mut phi, mut worst) = (Vec2::zeros(), 0.0_f64, 0.0_f64);
-    let u = Vec2::new(target.cos(), target.sin());
+    let u = Vec2::new(theta.cos(), theta.sin());
     for k in 1..=steps {
-        let err = target - phi;
+        let err = theta - phi;
         let v = speed_ratio(err);
         p += h * v * Vec2::new(phi.cos(), phi.sin());
         phi += h * err / align_time(err, tracking_time, w_max);

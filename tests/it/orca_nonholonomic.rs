@@ -16,6 +16,16 @@ const LIMITS: Limits = Limits {
     w_max: 1.5708,
 };
 
+/// The default non-holonomic settings, switched on, and their polygon for [`LIMITS`].
+fn profile_trackable() -> (NonholonomicConfig, Trackable) {
+    let cfg = NonholonomicConfig {
+        enabled: true,
+        ..Default::default()
+    };
+    let t = Trackable::new(&cfg, &LIMITS);
+    (cfg, t)
+}
+
 /// Largest distance between a unicycle tracking `u` with the paper's controller from
 /// `state` and the holonomic point `p + u t`, over `seconds` of steps of `dt`.
 fn tracking_error(t: &Trackable, state: State, u: Vec2, dt: f64, seconds: f64) -> f64 {
@@ -33,11 +43,7 @@ fn tracking_error(t: &Trackable, state: State, u: Vec2, dt: f64, seconds: f64) -
 
 #[test]
 fn every_velocity_of_the_polygon_is_tracked_within_the_error_bound() {
-    let cfg = NonholonomicConfig {
-        enabled: true,
-        ..Default::default()
-    };
-    let t = Trackable::new(&cfg, &LIMITS);
+    let (cfg, t) = profile_trackable();
     let vs = t.vertices();
     assert_eq!(vs.len(), cfg.polygon_vertices);
     // Straight ahead at full speed; convex, counter-clockwise.
@@ -125,11 +131,7 @@ fn a_head_on_unicycle_pair_in_a_hallway_never_overlaps() {
 /// centre, or the enlarged discs being apart would not keep the robots apart.
 #[test]
 fn robots_stay_within_the_tracking_error_of_their_planned_discs() {
-    let cfg = NonholonomicConfig {
-        enabled: true,
-        ..Default::default()
-    };
-    let trackable = Trackable::new(&cfg, &LIMITS);
+    let (cfg, trackable) = profile_trackable();
     for name in ["orca_hallway", "orca_intersection", "orca_t_intersection"] {
         let mut sim = ipgsim::Scene::load(name).unwrap().simulation().unwrap();
         let n = sim.world().states.len();
