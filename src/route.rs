@@ -283,6 +283,71 @@ fn grid_route(
     Some(out)
 }
 
+/// The nearest point, by path length, that a body of radius `clearance` (m) can drive to
+/// from `start` and where `accept` holds: a Dijkstra search over the whole map's grid
+/// through cells that keep `clearance` from obstacles and the boundary and that `blocked`
+/// does not rule out (the start cell is always passable), at most `max_distance` (m)
+/// long. Returns the cell centre and the path length, or `None`.
+pub fn nearest_spot(
+    map: &Map,
+    start: Vec2,
+    clearance: f64,
+    max_distance: f64,
+    blocked: &dyn Fn(Vec2) -> bool,
+    accept: &dyn Fn(Vec2) -> bool,
+) -> Option<(Vec2, f64)> {
+    if accept(start) {
+        return Some((start, 0.0));
+    }
+    let b = map.boundary;
+    let grid = Grid::new(
+        b,
+        (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
+    );
+    let s = grid.index(start);
+    // 0: not yet known, 1: passable, 2: not.
+    let known: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
+    let passable = |i: usize| match known[i].get() {
+        0 => {
+            let p = grid.center(i);
+            let ok = i == s || (self::clearance(map, p) >= clearance && !blocked(p));
+            known[i].set(if ok { 1 } else { 2 });
+            ok
+        }
+        k => k == 1,
+    };
+    let mut dist = vec![f64::INFINITY; grid.len()];
+    dist[s] = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Open {
+        f: 0.0,
+        g: 0.0,
+        cell: s,
+    });
+    while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
+        if du > dist[u] {
+            continue;
+        }
+        if du > max_distance {
+            return None;
+        }
+        if u != s && accept(grid.center(u)) {
+            return Some((grid.center(u), du));
+        }
+        for (v, step) in grid.neighbours(u, Some(&passable)) {
+            if du + step < dist[v] {
+                dist[v] = du + step;
+                heap.push(Open {
+                    f: dist[v],
+                    g: 0.0,
+                    cell: v,
+                });
+            }
+        }
+    }
+    None
+}
+
 // Start and goal may be closer to a wall than the wanted clearance; accept segments
 // that touch them no worse than their own clearance.
 fn clearance_at(map: &Map, a: Vec2, b: Vec2) -> f64 {
@@ -339,6 +404,11 @@ impl CostToGo {
             }
         }
         Self { grid, dist, goal }
+    }
+
+    /// Path length from the cell of `p` to the goal (m); infinite when no way leads there.
+    pub fn distance(&self, p: Vec2) -> f64 {
+        self.dist[self.grid.index(p)]
     }
 
     /// The goal the distances lead to (m).

@@ -63,6 +63,11 @@ pub struct IpgConfig {
     /// Deadlock detection and resolution (strategy `deadlock`).
     /// Default: [`DeadlockConfig::default`].
     pub deadlock: DeadlockConfig,
+    /// On a detected deadlock, the agent that can clear the others' routes soonest drives
+    /// to the nearest spot off them and waits until they have passed (strategy
+    /// `give_way`; the `deadlock` resolutions act when nobody can). Not in the paper.
+    /// Default: [`GiveWayConfig::default`].
+    pub give_way: GiveWayConfig,
     /// Per-agent parameter ranges sampled once from the agent's seed (strategy
     /// `randomize`). Default: none.
     pub randomize: Randomize,
@@ -135,6 +140,7 @@ impl Default for IpgConfig {
             adaptive_safety: AdaptiveSafety::default(),
             conservative: Conservative::default(),
             deadlock: DeadlockConfig::default(),
+            give_way: GiveWayConfig::default(),
             randomize: Randomize::default(),
             aggressive: false,
             arrival_distance: 1.0,
@@ -319,6 +325,41 @@ impl Default for DeadlockConfig {
     }
 }
 
+/// Giving way on a deadlock (see [`IpgConfig::give_way`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GiveWayConfig {
+    /// Default true.
+    pub enabled: bool,
+    /// A body this close to another's route (m, surface to route, beyond both radii) is
+    /// in its way; the spot keeps this far off. Default 0.1.
+    pub margin: f64,
+    /// The spot keeps this far from the others' routes (m, centre to route) where some
+    /// spot within `max_distance` can, else only the bodies and `margin`: the others'
+    /// games keep about a safety distance and would stop short of a spot closer than it.
+    /// The same for every agent of a profile (not its own randomised safety distance), so
+    /// that all agree on who makes way. Default 1.5.
+    pub clearance: f64,
+    /// Longest drive to a spot (m, along the way); no spot within it, no giving way.
+    /// Default 30.
+    pub max_distance: f64,
+    /// Steps a yielding holds at most, whether or not the others have passed.
+    /// Default 200 (20 s at dt 0.1).
+    pub hold: usize,
+}
+
+impl Default for GiveWayConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            margin: 0.1,
+            clearance: 1.5,
+            max_distance: 30.0,
+            hold: 200,
+        }
+    }
+}
+
 /// Uniform ranges `[low, high]` sampled once per agent.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -476,6 +517,9 @@ impl IpgConfig {
         }
         nonneg("deadlock.raise", d.raise)?;
         nonneg("deadlock.revert_speed", d.revert_speed)?;
+        nonneg("give_way.margin", self.give_way.margin)?;
+        nonneg("give_way.clearance", self.give_way.clearance)?;
+        nonneg("give_way.max_distance", self.give_way.max_distance)?;
         nonneg("memory", self.memory)?;
         range("randomize.safety_distance", self.randomize.safety_distance)?;
         range("randomize.safety_weight", self.randomize.safety_weight)?;

@@ -28,14 +28,16 @@ pub(super) struct Deadlock {
 
 impl Deadlock {
     /// Watches progress and starts a resolution when ego and neighbours are stuck
-    /// (`neighbours` index `obs.others`); true when one started. Draws from `rng` only
-    /// when a deadlock is detected.
+    /// (`neighbours` index `obs.others`); true when one started. On a deadlock,
+    /// `first` (giving way) is tried before the resolutions of `d`; `rng` is drawn from
+    /// only when those are.
     pub(super) fn update(
         &mut self,
         d: DeadlockConfig,
         rng: &mut ChaCha8Rng,
         obs: &Observation<'_>,
         neighbours: &[usize],
+        first: impl FnOnce() -> bool,
     ) -> bool {
         // Agents assumed to yield that move again get their real goals back.
         self.yielding.retain(|id, since| {
@@ -76,6 +78,9 @@ impl Deadlock {
             return false;
         }
         self.history.clear();
+        if first() {
+            return true;
+        }
         if rng.random::<f64>() >= d.probability {
             return false;
         }

@@ -6,13 +6,15 @@
 //! [`config`].
 //!
 //! The planner's parts, by responsibility: `memory` (others remembered out of sight),
-//! `deadlock` (detection and resolution), `imagine` (the game of one step), `init` (the
+//! `deadlock` (detection and resolution), `give_way` (who makes way on a deadlock, and
+//! where), `imagine` (the game of one step), `init` (the
 //! initialisations), `solve` (all of them solved, the best picked), `safety_filter`
 //! (the braking check on the first control).
 
 pub mod config;
 mod deadlock;
 pub mod game;
+mod give_way;
 mod imagine;
 mod init;
 mod memory;
@@ -22,8 +24,8 @@ mod safety_filter;
 mod solve;
 
 pub use config::{
-    AdaptiveSafety, Conservative, DeadlockConfig, DeadlockStrategy, HardConstraints, IpgConfig,
-    MultipleSolutions, Randomize,
+    AdaptiveSafety, Conservative, DeadlockConfig, DeadlockStrategy, GiveWayConfig, HardConstraints,
+    IpgConfig, MultipleSolutions, Randomize,
 };
 pub use game::{
     CostTerms, Game, GameAgent, GameConstraints, InputBounds, ObstacleShape, ObstacleTerm, Walls,

@@ -16,11 +16,12 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::err;
 pub use super::config::{
-    AdaptiveSafety, Conservative, DeadlockConfig, DeadlockStrategy, HardConstraints, IpgConfig,
-    MultipleSolutions, Randomize,
+    AdaptiveSafety, Conservative, DeadlockConfig, DeadlockStrategy, GiveWayConfig, HardConstraints,
+    IpgConfig, MultipleSolutions, Randomize,
 };
 use super::deadlock::Deadlock;
 use super::game::Game;
+use super::give_way::GiveWay;
 use super::memory::Memory;
 use super::safety_filter::safe_control;
 use super::solve::{pick, solve_all};
@@ -37,9 +38,10 @@ use crate::route::CostToGo;
 /// The strategies of the `ipg` planner that `ipgsim eval --ablate` can switch off
 /// (paper, Appendix B): `multiple_solutions`, `adaptive_safety`, `conservative`,
 /// `deadlock` (detection and resolution), `randomize` (per-agent parameter ranges), and
-/// three of ours: `safety_filter` (the braking check on the first control), `memory`
-/// (others remembered out of sight) and `predict_non_reactive` (agents known not to react
-/// imagined keeping their way).
+/// four of ours: `safety_filter` (the braking check on the first control), `memory`
+/// (others remembered out of sight), `predict_non_reactive` (agents known not to react
+/// imagined keeping their way) and `give_way` (on a deadlock, who can clear the others'
+/// routes soonest drives to a spot off them).
 pub const STRATEGIES: &[&str] = &[
     "multiple_solutions",
     "adaptive_safety",
@@ -49,6 +51,7 @@ pub const STRATEGIES: &[&str] = &[
     "safety_filter",
     "memory",
     "predict_non_reactive",
+    "give_way",
 ];
 
 #[typetag::serde(name = "ipg")]
@@ -68,6 +71,7 @@ impl PlannerConfig for IpgConfig {
             "safety_filter" => c.safety_filter = false,
             "memory" => c.memory = 0.0,
             "predict_non_reactive" => c.predict_non_reactive = false,
+            "give_way" => c.give_way.enabled = false,
             _ => return None,
         }
         Some(std::sync::Arc::new(c))
@@ -102,6 +106,7 @@ impl PlannerConfig for IpgConfig {
             workspaces: Vec::new(),
             single: None,
             deadlock: Deadlock::default(),
+            give_way: GiveWay::default(),
             fields: BTreeMap::new(),
             solo: BlindConfig::default().build(ctx)?,
             was_alone: false,
@@ -124,6 +129,8 @@ pub struct IpgPlanner {
     pub(super) single: Option<Workspace>,
     /// Deadlock window and the resolutions in force.
     pub(super) deadlock: Deadlock,
+    /// Who makes way on a deadlock, and where.
+    pub(super) give_way: GiveWay,
     /// Route fields of the goals seen so far, by goal coordinates.
     pub(super) fields: BTreeMap<(u64, u64), CostToGo>,
     /// The route follower used while nobody is around.
@@ -341,6 +348,14 @@ impl IpgPlanner {
             ("deadlock", if o.deadlock { 1.0 } else { 0.0 }),
             ("safety_filter", if o.filtered { 1.0 } else { 0.0 }),
             ("yielding_assumed", self.deadlock.yielding.len() as f64),
+            (
+                "giving_way",
+                if self.give_way.own.is_some() {
+                    1.0
+                } else {
+                    0.0
+                },
+            ),
         ];
         // e.g. "converged,from=warm" or "max_iterations,infeasible,from=left".
         plan.status = Some(
@@ -456,16 +471,42 @@ impl Planner for IpgPlanner {
     /// Remembered agents joined to those in view; deadlock watch; docking near the goal;
     /// the route follower when alone; else the imagined game, solved.
     fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
-        let remembered = self.memory.remember(self.cfg.memory, obs);
+        let mut remembered = self.memory.remember(self.cfg.memory, obs);
+        let deadlock = {
+            let seen = Observation {
+                others: &remembered,
+                ..*obs
+            };
+            let neighbours = self.neighbours(&seen);
+            let gw = self.cfg.give_way;
+            if gw.enabled {
+                self.give_way.release(&gw, &seen);
+            }
+            let give_way = &mut self.give_way;
+            self.deadlock
+                .update(self.cfg.deadlock, &mut self.rng, &seen, &neighbours, || {
+                    gw.enabled && !give_way.active() && give_way.decide(&gw, &seen, &neighbours)
+                })
+        };
+        // Whoever makes way heads for its spot, in the ego's plan and in its game.
+        let mut ego = obs.ego;
+        if let Some((spot, heading)) = self.give_way.own_spot() {
+            ego.goal.position = [spot.x, spot.y];
+            ego.goal.heading = heading;
+        }
+        for o in remembered.iter_mut() {
+            if let Some(y) = self.give_way.others.get(&o.id) {
+                o.goal_estimate.position = [y.spot.x, y.spot.y];
+                o.goal_estimate.heading = None;
+            }
+        }
         let with_memory = Observation {
+            ego,
             others: &remembered,
             ..*obs
         };
         let obs = &with_memory;
         let neighbours = self.neighbours(obs);
-        let deadlock = self
-            .deadlock
-            .update(self.cfg.deadlock, &mut self.rng, obs, &neighbours);
         if let Some(plan) = self.dock(obs) {
             return Ok(plan);
         }
@@ -480,6 +521,7 @@ impl Planner for IpgPlanner {
         self.memory.clear();
         self.previous.clear();
         self.deadlock.clear();
+        self.give_way.clear();
         self.explored = None;
     }
 }

@@ -7,6 +7,7 @@ mod cli;
 mod determinism;
 mod documentation;
 mod evaluation;
+mod giving_way;
 mod hard_constraints;
 mod ipg_behaviour;
 mod ipg_parameters;
