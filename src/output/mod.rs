@@ -239,7 +239,16 @@ impl EpisodeReport {
             let line: Vec<String> = r
                 .iter()
                 .zip(&widths)
-                .map(|(cell, w)| format!("{cell:<w$}"))
+                // By hand: `format!`'s width is limited to u16::MAX (a panic beyond), and
+                // an agent's name can be longer.
+                .map(|(cell, &w)| {
+                    let mut c = cell.clone();
+                    c.extend(std::iter::repeat_n(
+                        ' ',
+                        w.saturating_sub(cell.chars().count()),
+                    ));
+                    c
+                })
                 .collect();
             out.push_str(line.join("  ").trim_end());
             out.push('\n');

@@ -54,7 +54,16 @@ impl SceneError {
         let mut it = errors.into_iter();
         let mut first = it.next()?;
         let mut more = std::mem::take(&mut first.more).into_vec();
-        more.extend(it);
+        // The same mistake met twice (one profile used by two agents) is reported once.
+        for e in it {
+            let known = |k: &SceneError| {
+                (&k.file, k.line, k.column, &k.path, &k.message)
+                    == (&e.file, e.line, e.column, &e.path, &e.message)
+            };
+            if !known(&first) && !more.iter().any(known) {
+                more.push(e);
+            }
+        }
         first.more = more.into_boxed_slice();
         Some(first)
     }

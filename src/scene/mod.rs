@@ -104,16 +104,11 @@ impl Scene {
                 return Self::from_yaml_with(text, &format!("builtin:{stem}"), None, registry);
             }
         }
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            let builtins = if path.is_file() {
-                String::new()
-            } else {
-                format!(
-                    "; built-in scenes: {}",
-                    builtin::scenario_names().join(", ")
-                )
-            };
-            let message = format!("cannot read the scene file: {e}{builtins}");
+        let text = profile::read_text(path)?.ok_or_else(|| {
+            let message = format!(
+                "no such scene file; built-in scenes: {}",
+                builtin::scenario_names().join(", ")
+            );
             SceneError::unlocated(path_or_name, "", message)
         })?;
         Self::from_yaml_with(&text, path_or_name, path.parent(), registry)
@@ -188,7 +183,7 @@ impl Scene {
             profiles: BTreeMap::new(),
         };
         let p = self.registry.scope(|| r.profile("profile", name))?;
-        let (text, src) = r.find_profile(name).unwrap_or_default();
+        let (text, src) = r.find_profile(name)?.unwrap_or_default();
         let file = (!src.starts_with("builtin:")).then(|| PathBuf::from(src));
         Ok((p, text, file))
     }

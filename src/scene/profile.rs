@@ -113,7 +113,7 @@ impl Resolver<'_> {
             return Ok(p.clone());
         }
         let (text, src) = self
-            .find_profile(name)
+            .find_profile(name)?
             .ok_or_else(|| self.err(path, self.no_profile_message(name)))?;
         let parsed = yaml::parse::<Profile>(&src, &text)?;
         let p = parsed.value;
@@ -198,23 +198,55 @@ impl Resolver<'_> {
         dirs
     }
 
-    pub(super) fn find_profile(&self, name: &str) -> Option<(String, String)> {
+    /// The text of profile `name` and where it came from: a path (`.yaml` or with a `/`)
+    /// as given, else the first profile folder holding `NAME.yaml`, else the built-in.
+    /// `Ok(None)` when there is none; an error at the file when one exists but cannot be
+    /// read (never silently the built-in of the same name instead).
+    pub(super) fn find_profile(&self, name: &str) -> Result<Option<(String, String)>, SceneError> {
         let looks_like_path = name.ends_with(".yaml") || name.contains('/');
         if looks_like_path {
             let p = match self.dir {
                 Some(d) if Path::new(name).is_relative() => d.join(name),
                 _ => PathBuf::from(name),
             };
-            return std::fs::read_to_string(&p)
-                .ok()
-                .map(|t| (t, p.display().to_string()));
+            return Ok(read_text(&p)?.map(|t| (t, p.display().to_string())));
         }
         for d in self.profile_dirs() {
             let p = d.join(format!("{name}.yaml"));
-            if let Ok(t) = std::fs::read_to_string(&p) {
-                return Some((t, p.display().to_string()));
+            if let Some(t) = read_text(&p)? {
+                return Ok(Some((t, p.display().to_string())));
             }
         }
-        builtin::profile(name).map(|t| (t.to_string(), format!("builtin:agents/{name}")))
+        Ok(builtin::profile(name).map(|t| (t.to_string(), format!("builtin:agents/{name}"))))
+    }
+}
+
+/// The text of the file at `p`: `Ok(None)` when there is no such file; an error when it
+/// exists but cannot be used (unreadable, a folder, not UTF-8: then at the line and
+/// column of the first byte that is not).
+pub(crate) fn read_text(p: &Path) -> Result<Option<String>, SceneError> {
+    let file = p.display().to_string();
+    match std::fs::read(p) {
+        Ok(bytes) => match String::from_utf8(bytes) {
+            Ok(t) => Ok(Some(t)),
+            Err(e) => {
+                let bytes = e.as_bytes();
+                let at = e.utf8_error().valid_up_to();
+                let before = &bytes[..at];
+                let line = before.iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+                let start = before
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |k| k + 1);
+                let column = String::from_utf8_lossy(&before[start..]).chars().count() as u64 + 1;
+                let message = format!(
+                    "not UTF-8 text (byte 0x{:02x}); save the file as UTF-8",
+                    bytes[at]
+                );
+                Err(SceneError::located(file, Some((line, column)), "", message))
+            }
+        },
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(SceneError::unlocated(file, "", format!("cannot read: {e}"))),
     }
 }

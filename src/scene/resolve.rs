@@ -10,7 +10,7 @@ use super::file::{default_goal_tolerance, default_radius};
 use super::{AgentEntry, Profile, Scene, SceneAgent, SceneError, SceneFile, SpanTree};
 use crate::agent::{AgentId, AgentSpec, Goal, Perception};
 use crate::dynamics::{Dynamics, Limits, State};
-use crate::geometry::Vec2;
+use crate::geometry::{Shape, Vec2};
 use crate::map::{Map, Obstacle};
 use crate::registry::Registry;
 use crate::sim::{OnCollision, OnGoal, SimSettings};
@@ -21,6 +21,51 @@ pub(super) struct Resolver<'a> {
     pub(super) dir: Option<&'a Path>,
     /// Loaded profiles: (profile, its file, its span tree).
     pub(super) profiles: BTreeMap<String, (Profile, String, SpanTree)>,
+}
+
+/// Bounds on the scene's numbers that keep the arithmetic finite and precise: steps of
+/// at most 10 s and at least a microsecond; coordinates and sizes within 10,000 km (f64
+/// then still resolves nanometres).
+pub const MIN_DT: f64 = 1e-6;
+/// See [`MIN_DT`].
+pub const MAX_DT: f64 = 10.0;
+/// See [`MIN_DT`] (m).
+pub const MAX_COORD: f64 = 1e7;
+
+/// `v` for a message: in scientific notation when very large or small.
+fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Every number of a shape that is a coordinate or a size (m), with its field name.
+fn shape_numbers(shape: &Shape) -> Vec<(String, f64)> {
+    match shape {
+        Shape::Circle { center, radius } => vec![
+            ("center[0]".into(), center[0]),
+            ("center[1]".into(), center[1]),
+            ("radius".into(), *radius),
+        ],
+        Shape::Rectangle { center, size, .. } => vec![
+            ("center[0]".into(), center[0]),
+            ("center[1]".into(), center[1]),
+            ("size[0]".into(), size[0]),
+            ("size[1]".into(), size[1]),
+        ],
+        Shape::Polygon { vertices } => vertices
+            .iter()
+            .enumerate()
+            .flat_map(|(i, v)| {
+                [
+                    (format!("vertices[{i}][0]"), v[0]),
+                    (format!("vertices[{i}][1]"), v[1]),
+                ]
+            })
+            .collect(),
+    }
 }
 
 impl Resolver<'_> {
@@ -84,11 +129,28 @@ impl Resolver<'_> {
                 format!("`{n}` must be a non-empty name without path separators"),
             ));
         }
-        self.positive("dt", file.dt)?;
+        if !(MIN_DT..=MAX_DT).contains(&file.dt) {
+            return Err(self.err(
+                "dt",
+                format!("must be in [1e-6, {MAX_DT}] s (got {})", number(file.dt)),
+            ));
+        }
         if file.max_steps == 0 {
             return Err(self.err("max_steps", "must be at least 1"));
         }
         let b = file.boundary;
+        for (k, v) in [b.min[0], b.min[1], b.max[0], b.max[1]]
+            .into_iter()
+            .enumerate()
+        {
+            if !(v.abs() <= MAX_COORD) {
+                let field = ["min[0]", "min[1]", "max[0]", "max[1]"][k];
+                return Err(self.err(
+                    format!("boundary.{field}"),
+                    format!("must be within +-{MAX_COORD:e} m (got {})", number(v)),
+                ));
+            }
+        }
         if !(b.min[0] < b.max[0]
             && b.min[1] < b.max[1]
             && b.width().is_finite()
@@ -113,6 +175,16 @@ impl Resolver<'_> {
         let mut obstacles = Vec::new();
         for (k, entry) in file.obstacles.iter().enumerate() {
             let (name, shape) = entry.split();
+            if let Some((field, v)) = shape_numbers(&shape)
+                .into_iter()
+                .find(|(_, v)| !(v.abs() <= MAX_COORD))
+            {
+                errors.push(self.err(
+                    format!("obstacles[{k}].{field}"),
+                    format!("must be within +-{MAX_COORD:e} m (got {})", number(v)),
+                ));
+                continue;
+            }
             match Obstacle::new(name, shape) {
                 Ok(o) => obstacles.push(o),
                 Err(e) => {

@@ -9,6 +9,7 @@ mod documentation;
 mod evaluation;
 mod giving_way;
 mod hard_constraints;
+mod hostile_input;
 mod ipg_behaviour;
 mod ipg_parameters;
 mod layers;

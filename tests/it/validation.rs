@@ -95,7 +95,7 @@ fn non_positive_radius_and_dt() {
     let e = err(&BASE.replace("profile: blind", "profile: blind\n    radius: -0.3"));
     check(&e, "agents[0].radius", 8, &["must be > 0", "-0.3"]);
     let e = err(&format!("{BASE}dt: 0\n"));
-    check(&e, "dt", 10, &["must be > 0"]);
+    check(&e, "dt", 10, &["must be in [1e-6, 10] s", "got 0"]);
     let e = err(&BASE.replace("radius: 0.4", "radius: 0"));
     check(&e, "obstacles[0].radius", 4, &["must be > 0"]);
 }
@@ -320,7 +320,8 @@ fn planner_errors_from_a_profile_have_a_line() {
 fn an_infinite_boundary_is_rejected() {
     let yaml = "name: inf\nboundary: {min: [-1e308, -1], max: [1e308, 1]}\nagents:\n  - {profile: blind, start: {position: [0, 0]}, goal: {position: [0.5, 0]}}\n";
     let e = common::scene(yaml).unwrap_err();
-    assert_eq!(e.path, "boundary", "{e}");
+    assert_eq!(e.path, "boundary.min[0]", "{e}");
+    assert!(e.message.contains("within +-1e7 m"), "{e}");
 }
 
 /// Two agents on the base map, with `extra` appended to the second agent's entry.

@@ -1,0 +1,106 @@
+//! Hostile but fair input: extreme values get a correct run or a clear error naming what
+//! is wrong, never a panic.
+
+use crate::common;
+use std::process::Command;
+
+fn ipgsim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ipgsim"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn an_agent_name_longer_than_any_format_width_runs_and_prints() {
+    let name = "n".repeat(70_000);
+    let yaml = common::open_scene(
+        "",
+        &format!(
+            "  - {{name: {name}, profile: blind, start: {{position: [0, 0]}}, goal: {{position: [1, 0]}}}}\n"
+        ),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("long.yaml");
+    std::fs::write(&scene, yaml).unwrap();
+    let out = dir.path().join("o");
+    let o = ipgsim(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&name));
+}
+
+/// A scene in a fresh folder whose `agents/blind.yaml` is `profile` (bytes), used by the
+/// scene's two agents; returns the load error.
+fn scene_with_blind_profile(profile: Option<&[u8]>) -> ipgsim::SceneError {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("agents")).unwrap();
+    let at = dir.path().join("agents").join("blind.yaml");
+    match profile {
+        Some(bytes) => std::fs::write(&at, bytes).unwrap(),
+        None => std::fs::create_dir(&at).unwrap(), // exists, but is no file
+    }
+    let yaml = common::open_scene(
+        "",
+        "  - {profile: blind, start: {position: [0, 0]}, goal: {position: [5, 0]}}\n  - {profile: blind, start: {position: [0, 3]}, goal: {position: [5, 3]}}\n",
+    );
+    let scene = dir.path().join("s.yaml");
+    std::fs::write(&scene, yaml).unwrap();
+    ipgsim::Scene::load(scene.to_str().unwrap()).expect_err("must not fall back to the built-in")
+}
+
+#[test]
+fn a_profile_that_is_not_utf8_is_an_error_at_its_byte_not_the_builtin() {
+    let e = scene_with_blind_profile(Some(
+        b"description: slow\nradius: 0.35\ndynamics: unicycle\nlimits: {v_max: 0.3}\n# caf\xe9\nplanner: {type: blind}\n",
+    ));
+    assert!(e.file.ends_with("blind.yaml"), "{e}");
+    assert_eq!((e.line, e.column), (Some(5), Some(6)), "{e}");
+    assert!(e.message.contains("UTF-8"), "{e}");
+    // Two agents use it: one error, not two.
+    assert!(e.more.is_empty(), "{e}");
+}
+
+#[test]
+fn a_profile_path_that_cannot_be_read_is_an_error_naming_it() {
+    let e = scene_with_blind_profile(None);
+    assert!(e.file.ends_with("blind.yaml"), "{e}");
+    assert!(e.message.contains("cannot read"), "{e}");
+}
+
+#[test]
+fn a_scene_that_is_not_utf8_is_an_error_at_its_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.yaml");
+    std::fs::write(&scene, b"name: x\n# caf\xe9\ndt: 0.1\n").unwrap();
+    let e = ipgsim::Scene::load(scene.to_str().unwrap()).unwrap_err();
+    assert_eq!((e.line, e.column), (Some(2), Some(6)), "{e}");
+}
+
+#[test]
+fn steps_and_coordinates_beyond_what_the_numerics_support_are_refused_by_field() {
+    let agent = "  - {profile: blind, start: {position: [0, 0]}, goal: {position: [5, 0]}}\n";
+    let base = common::open_scene("", agent);
+    for (from, to, field) in [
+        ("dt: 0.1", "dt: 1.0e308", "dt"),
+        ("dt: 0.1", "dt: 1.0e-9", "dt"),
+        ("max: [10, 10]", "max: [1.0e300, 10]", "boundary.max[0]"),
+    ] {
+        let e = common::scene(&base.replace(from, to)).unwrap_err();
+        assert_eq!(e.path, field, "{to}: {e}");
+        assert!(e.line.is_some(), "{to}: {e}");
+    }
+    let huge = common::open_scene(
+        "obstacles:\n  - {shape: rectangle, center: [0, 5], size: [1.0e308, 1]}",
+        agent,
+    );
+    let e = common::scene(&huge).unwrap_err();
+    assert_eq!(e.path, "obstacles[0].size[0]", "{e}");
+    // The bounds themselves are fine.
+    common::scene(&base.replace("dt: 0.1", "dt: 10")).unwrap();
+}
