@@ -32,6 +32,35 @@ pub const MAX_DT: f64 = 10.0;
 /// See [`MIN_DT`] (m).
 pub const MAX_COORD: f64 = 1e7;
 
+/// Checks a scene's or an agent's name, which become folder names, CSV cells and labels:
+/// not empty or blank, no surrounding white space, no control or invisible format
+/// characters (NUL, tab, newline, a byte-order mark, ...). On failure: why, for a message.
+pub fn plain_name(n: &str) -> Result<(), String> {
+    let shown = n.escape_debug();
+    if n.trim().is_empty() {
+        return Err(format!(
+            "\"{shown}\" must be a non-empty name, not only white space"
+        ));
+    }
+    if n.trim() != n {
+        return Err(format!(
+            "\"{shown}\" must not start or end with white space"
+        ));
+    }
+    // Cc: control characters; U+FEFF and the other format characters render as nothing.
+    let invisible = |c: char| {
+        c.is_control()
+            || matches!(c, '\u{200b}'..='\u{200f}' | '\u{2028}'..='\u{202e}' | '\u{2060}'..='\u{206f}' | '\u{feff}')
+    };
+    if let Some(c) = n.chars().find(|&c| invisible(c)) {
+        return Err(format!(
+            "\"{shown}\" must not contain control or invisible characters (found U+{:04X})",
+            c as u32
+        ));
+    }
+    Ok(())
+}
+
 /// `v` for a message: in scientific notation when very large or small.
 fn number(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
@@ -123,7 +152,10 @@ impl Resolver<'_> {
     fn check_header(&self, file: &SceneFile) -> Result<(), SceneError> {
         // The name becomes the default output folder: one plain path component.
         let n = &file.name;
-        if n.is_empty() || n == "." || n == ".." || n.contains(['/', '\\', '\0']) {
+        if let Err(why) = plain_name(n) {
+            return Err(self.err("name", why));
+        }
+        if n == "." || n == ".." || n.contains(['/', '\\']) {
             return Err(self.err(
                 "name",
                 format!("`{n}` must be a non-empty name without path separators"),
@@ -242,6 +274,10 @@ impl Resolver<'_> {
                     continue;
                 }
             };
+            if let Err(why) = plain_name(&a.spec.name) {
+                errors.push(self.err(format!("agents[{i}].name"), why));
+                continue;
+            }
             if let Some(prev) = agents.iter().find(|p| p.spec.name == a.spec.name) {
                 errors.push(self.err(
                     format!("agents[{i}].name"),

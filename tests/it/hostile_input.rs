@@ -104,3 +104,29 @@ fn steps_and_coordinates_beyond_what_the_numerics_support_are_refused_by_field()
     // The bounds themselves are fine.
     common::scene(&base.replace("dt: 0.1", "dt: 10")).unwrap();
 }
+
+#[test]
+fn blank_and_invisible_names_are_refused_where_they_are_written() {
+    let agent = |name: &str| {
+        format!(
+            "  - {{name: {name}, profile: blind, start: {{position: [0, 0]}}, goal: {{position: [5, 0]}}}}\n"
+        )
+    };
+    for bad in [
+        r#"" ""#,
+        r#""\t""#,
+        r#""\ufeffx""#,
+        r#""a\0b""#,
+        r#"" a""#,
+        r#""a\nb""#,
+    ] {
+        let scene =
+            common::open_scene("", &agent("a")).replace("name: open", &format!("name: {bad}"));
+        let e = common::scene(&scene).unwrap_err();
+        assert_eq!((e.path.as_str(), e.line), ("name", Some(1)), "{bad}: {e}");
+        let e = common::scene(&common::open_scene("", &agent(bad))).unwrap_err();
+        assert_eq!(e.path, "agents[0].name", "{bad}: {e}");
+    }
+    // Inner spaces and any script are fine.
+    common::scene(&common::open_scene("", &agent(r#""café à deux""#))).unwrap();
+}
