@@ -164,6 +164,15 @@ pub enum EvalError {
         /// What is wrong with it.
         message: String,
     },
+    /// Another evaluation is writing into the same folder.
+    #[error(
+        "{}: another `ipgsim eval` is writing into this folder; wait for it to finish or use another --out",
+        dir.display()
+    )]
+    Busy {
+        /// The output folder.
+        dir: PathBuf,
+    },
     #[error("{path}: {source}")]
     /// Reading or writing a file failed.
     Io {
@@ -374,6 +383,28 @@ fn read_records(path: &Path) -> Result<Vec<EpisodeRecord>, EvalError> {
     Ok(records)
 }
 
+/// `records` with only the first record of each (variant, seed): a record met twice (a
+/// copied line, two runs that once wrote into one folder) would count twice. Warns
+/// with the line numbers of those dropped.
+fn dedup(path: &Path, records: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
+    let mut seen = BTreeSet::new();
+    let mut kept = Vec::with_capacity(records.len());
+    for (k, r) in records.into_iter().enumerate() {
+        if seen.insert((r.variant.clone(), r.seed)) {
+            kept.push(r);
+        } else {
+            tracing::warn!(
+                "{}: record {}: episode `{}` seed {} is already recorded above; this copy is not counted",
+                path.display(),
+                k + 1,
+                r.variant,
+                r.seed
+            );
+        }
+    }
+    kept
+}
+
 /// `ipgsim eval`: runs every variant on every seed (in parallel; episodes already in
 /// `DIR/episodes.jsonl` are skipped), then writes `summary.md`, `summary.csv` and
 /// `summary.svg` for exactly these variants and seeds.
@@ -385,8 +416,26 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
     }
     let fp = fingerprint(&scene, opts)?;
     std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+    // One evaluation per folder at a time. An advisory lock, so a killed run leaves no
+    // stale lock behind (the system releases it with the process).
+    let lock_path = opts.out.join(".eval.lock");
+    let lock = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_path)
+        .map_err(io(&lock_path))?;
+    match lock.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(EvalError::Busy {
+                dir: opts.out.clone(),
+            });
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(&lock_path)(e)),
+    }
     let path = opts.out.join("episodes.jsonl");
-    let old = read_records(&path)?;
+    let old = dedup(&path, read_records(&path)?);
     if let Some((k, r)) = old.iter().enumerate().find(|(_, r)| r.fingerprint != fp) {
         return Err(EvalError::BadRecords {
             path: path.clone(),

@@ -294,6 +294,38 @@ fn eval_streams_resumes_and_summarises() {
 }
 
 #[test]
+fn a_duplicated_record_counts_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ev");
+    let before = evaluate(&options(&out, 0..3)).unwrap();
+    let path = out.join("episodes.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let first = text.lines().next().unwrap();
+    std::fs::write(&path, format!("{text}{first}\n")).unwrap();
+    let r = evaluate(&options(&out, 0..3)).unwrap();
+    assert_eq!((r.ran, r.records.len()), (0, 6));
+    assert_eq!(r.summary, before.summary);
+}
+
+#[test]
+fn a_second_evaluation_into_a_busy_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ev");
+    std::fs::create_dir_all(&out).unwrap();
+    // What a running `ipgsim eval` holds.
+    let held = std::fs::File::create(out.join(".eval.lock")).unwrap();
+    held.lock().unwrap();
+    let e = evaluate(&options(&out, 0..2)).unwrap_err();
+    assert!(
+        e.to_string().contains("another `ipgsim eval` is writing"),
+        "{e}"
+    );
+    assert!(!out.join("episodes.jsonl").exists(), "nothing written");
+    drop(held);
+    assert_eq!(evaluate(&options(&out, 0..2)).unwrap().ran, 4);
+}
+
+#[test]
 fn eval_results_do_not_depend_on_the_thread_count() {
     let dir = tempfile::tempdir().unwrap();
     let run = |threads: usize| {
