@@ -129,6 +129,23 @@ impl Resolver<'_> {
                 format!("must be > 0 (got {})", p.goal_tolerance),
             ));
         }
+        // Checked here, so that an error points into the profile (the merged perception
+        // is checked again at the agent).
+        if let Some(per) = &p.perception {
+            if let Some(r) = per.range
+                && !(r > 0.0)
+            {
+                return Err(perr("perception.range", format!("must be > 0 (got {r})")));
+            }
+            if let Some(b) = per.behind_radius
+                && !(b >= 0.0)
+            {
+                return Err(perr(
+                    "perception.behind_radius",
+                    format!("must be >= 0 (got {b})"),
+                ));
+            }
+        }
         let mut l = Limits::default();
         p.limits.apply(&mut l);
         if let Err((field, e)) = l.validate() {

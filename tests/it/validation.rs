@@ -302,6 +302,25 @@ fn a_star_polygon_is_not_convex() {
 }
 
 #[test]
+fn perception_errors_from_a_profile_point_into_the_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("agents")).unwrap();
+    std::fs::write(
+        dir.path().join("agents/far.yaml"),
+        "radius: 0.3\nperception:\n  range: -1\nplanner: {type: blind}\n",
+    )
+    .unwrap();
+    let yaml = "name: s\nboundary: {min: [-5, -5], max: [5, 5]}\nagents:\n  - {profile: far, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n";
+    let e = ipgsim::Scene::from_yaml(yaml, "s.yaml", Some(dir.path())).unwrap_err();
+    assert!(e.file.ends_with("far.yaml"), "{e}");
+    assert_eq!(
+        (e.path.as_str(), e.line),
+        ("perception.range", Some(3)),
+        "{e}"
+    );
+}
+
+#[test]
 fn planner_errors_from_a_profile_have_a_line() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("agents")).unwrap();
