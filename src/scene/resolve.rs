@@ -13,7 +13,7 @@ use crate::dynamics::{Dynamics, Limits, State};
 use crate::geometry::{Shape, Vec2};
 use crate::map::{Map, Obstacle};
 use crate::registry::Registry;
-use crate::sim::{OnCollision, OnGoal, SimSettings};
+use crate::sim::{CONTACT_TOLERANCE, OnCollision, OnGoal, SimSettings};
 
 pub(super) struct Resolver<'a> {
     pub(super) origin: &'a str,
@@ -289,11 +289,23 @@ impl Resolver<'_> {
             }
             for prev in &agents {
                 let d = (prev.start.position() - a.start.position()).norm();
-                if d < prev.spec.radius + a.spec.radius {
+                // Touching is not overlapping, as in the simulation's contact test.
+                let overlap = prev.spec.radius + a.spec.radius - d > CONTACT_TOLERANCE;
+                if overlap && file.on_collision == OnCollision::Continue {
+                    // A recorded crowd state: contacts are let pass, so the run can start.
+                    tracing::warn!(
+                        "{}: agents[{i}] starts overlapping agent {} `{}` ({d:.3} m apart); \
+                         allowed under on_collision: continue",
+                        self.origin,
+                        prev.spec.id,
+                        prev.spec.name
+                    );
+                } else if overlap {
                     errors.push(self.err(
                         format!("agents[{i}].start.position"),
                         format!(
-                            "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m)",
+                            "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m); \
+                             a recorded state with overlaps can start under `on_collision: continue`",
                             prev.spec.id,
                             prev.spec.name,
                             prev.spec.radius + a.spec.radius

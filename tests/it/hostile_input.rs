@@ -130,3 +130,32 @@ fn blank_and_invisible_names_are_refused_where_they_are_written() {
     // Inner spaces and any script are fine.
     common::scene(&common::open_scene("", &agent(r#""café à deux""#))).unwrap();
 }
+
+#[test]
+fn a_recorded_crowd_state_with_touching_or_overlapping_bodies_can_start() {
+    let two = |x: f64, extra: &str| {
+        common::open_scene(
+            extra,
+            &format!(
+                "  - {{profile: blind, radius: 0.35, start: {{position: [0, 0]}}, goal: {{position: [-5, 0]}}}}\n\
+                 \x20 - {{profile: blind, radius: 0.35, start: {{position: [{x}, 0]}}, goal: {{position: [5, 0]}}}}\n"
+            ),
+        )
+    };
+    // Touching, short by rounding only: as the simulation counts it, not an overlap.
+    common::scene(&two(0.699_999_999_999_9, "")).unwrap();
+    // A real overlap is refused, with the way out in the message...
+    let e = common::scene(&two(0.69, "")).unwrap_err();
+    assert_eq!(e.path, "agents[1].start.position", "{e}");
+    assert!(e.message.contains("on_collision: continue"), "{e}");
+    // ... and starts where contacts are let pass.
+    let s = common::scene(&two(0.69, "on_collision: continue")).unwrap();
+    let mut sim = s.simulation().unwrap();
+    sim.run(|_| {});
+    // The contact is counted (the outcome says so), and the run goes on to the goals.
+    assert_eq!(
+        sim.outcome(ipgsim::AgentId(1)),
+        ipgsim::sim::Outcome::Collided
+    );
+    assert!(sim.metrics().iter().all(|m| m.reached_step.is_some()));
+}
