@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 
 use crate::builtin;
 use crate::output::replay::{self, FrameRecorder, PlanRecorder, Replay};
-use crate::output::{EpisodeReport, TrajectoryRecorder, escape_markup, render_svg, write_atomic};
+use crate::output::{
+    EpisodeReport, Staged, TrajectoryRecorder, commit_all, escape_markup, render_svg, stage_bytes,
+    write_atomic,
+};
 use crate::plugin::PluginError;
 use crate::registry::Registry;
 use crate::scene::{Scene, SceneError};
@@ -152,23 +155,28 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
     if let Some(e) = write_error {
         return Err(io(&csv_path)(e));
     }
-    let paths = rec.finish().map_err(io(&csv_path))?;
+    // Every output is written and synced under a temporary name first, then all are
+    // renamed into place: a failure leaves the previous run's set whole.
+    let (paths, csv) = rec.finish_staged().map_err(io(&csv_path))?;
+    let mut staged: Vec<Staged> = csv.into_iter().collect();
 
     let report = EpisodeReport::new(&scene, &sim);
     let json_path = out_dir.join("episode.json");
     let json = serde_json::to_vec_pretty(&report).expect("report serialises");
-    write_atomic(&json_path, &json).map_err(io(&json_path))?;
+    staged.push(stage_bytes(&json_path, &json).map_err(io(&json_path))?);
     let svg_path = out_dir.join("trajectory.svg");
-    write_atomic(&svg_path, render_svg(&scene, &report, &paths).as_bytes())
-        .map_err(io(&svg_path))?;
+    let svg = render_svg(&scene, &report, &paths);
+    staged.push(stage_bytes(&svg_path, svg.as_bytes()).map_err(io(&svg_path))?);
     let plans = plans.map(PlanRecorder::finish);
     if let Some(log) = &plans {
         let path = out_dir.join(replay::PLANS_FILE);
-        replay::write_plans(&path, log).map_err(io(&path))?;
+        staged.push(stage_bytes(&path, &replay::plans_bytes(log)).map_err(io(&path))?);
     }
     let replay = Replay::new(&scene, &report, frames, plans);
     let html_path = out_dir.join(replay::REPLAY_FILE);
-    write_atomic(&html_path, replay::replay_html(&replay).as_bytes()).map_err(io(&html_path))?;
+    let html = replay::replay_html(&replay);
+    staged.push(stage_bytes(&html_path, html.as_bytes()).map_err(io(&html_path))?);
+    commit_all(staged).map_err(|(path, e)| io(&path)(e))?;
     Ok(RunResult { report, out_dir })
 }
 

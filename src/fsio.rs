@@ -31,16 +31,76 @@ impl AtomicFile {
     }
 
     /// Flushes, syncs and renames the file into place.
-    pub fn commit(mut self) -> std::io::Result<()> {
-        let out = self.out.take().expect("committed once");
+    pub fn commit(self) -> std::io::Result<()> {
+        self.stage()?.commit()
+    }
+
+    /// Flushes and syncs the file, still under its temporary name: [`Staged::commit`]
+    /// (or [`commit_all`] for several) renames it into place.
+    pub fn stage(mut self) -> std::io::Result<Staged> {
+        let out = self.out.take().expect("staged once");
+        let staged = Staged {
+            target: std::mem::take(&mut self.target),
+            tmp: std::mem::take(&mut self.tmp),
+        };
         let f = out.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
-        drop(f);
-        // A failed rename (e.g. onto a folder) leaves nothing behind either.
-        std::fs::rename(&self.tmp, &self.target).inspect_err(|_| {
-            let _ = std::fs::remove_file(&self.tmp);
+        Ok(staged)
+    }
+}
+
+/// A complete, synced file under its temporary name; removed if dropped uncommitted.
+#[derive(Debug)]
+pub struct Staged {
+    target: PathBuf,
+    tmp: PathBuf,
+}
+
+impl Staged {
+    /// The file's final name.
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Renames the file into place (a failed rename, e.g. onto a folder, leaves nothing
+    /// behind either).
+    pub fn commit(mut self) -> std::io::Result<()> {
+        let tmp = std::mem::take(&mut self.tmp);
+        std::fs::rename(&tmp, &self.target).inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
         })
     }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `bytes` to a staged file for `path` (see [`AtomicFile::stage`]).
+pub fn stage_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<Staged> {
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)?;
+    f.stage()
+}
+
+/// Renames every staged file into place, as a set: first checks that each target can be
+/// replaced (not a folder), so that the usual failures (a full disk while writing, a
+/// folder in the way) leave the old set whole and no temporaries behind. On failure:
+/// the file that failed and why.
+pub fn commit_all(files: Vec<Staged>) -> Result<(), (PathBuf, std::io::Error)> {
+    if let Some(f) = files.iter().find(|f| f.target.is_dir()) {
+        let e = std::io::Error::new(std::io::ErrorKind::IsADirectory, "a folder is in the way");
+        return Err((f.target.clone(), e));
+    }
+    for f in files {
+        let target = f.target.clone();
+        f.commit().map_err(|e| (target, e))?;
+    }
+    Ok(())
 }
 
 impl Write for AtomicFile {

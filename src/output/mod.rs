@@ -9,7 +9,7 @@ pub mod raster;
 pub mod replay;
 mod svg;
 
-pub use crate::fsio::{AtomicFile, write_atomic};
+pub use crate::fsio::{AtomicFile, Staged, commit_all, stage_bytes, write_atomic};
 pub use svg::render_svg;
 
 use std::io::Write;
@@ -98,13 +98,24 @@ impl TrajectoryRecorder {
     }
 
     /// Completes the CSV file.
-    pub fn finish(self) -> std::io::Result<Vec<Vec<(u64, f64, f64)>>> {
-        if let Some(f) = self.csv {
+    pub fn finish(self) -> std::io::Result<Vec<AgentPath>> {
+        let (paths, csv) = self.finish_staged()?;
+        if let Some(f) = csv {
             f.commit()?;
         }
-        Ok(self.paths)
+        Ok(paths)
+    }
+
+    /// Completes the CSV file under its temporary name, to be renamed into place with the
+    /// run's other outputs ([`commit_all`]).
+    pub fn finish_staged(self) -> std::io::Result<(Vec<AgentPath>, Option<Staged>)> {
+        let csv = self.csv.map(AtomicFile::stage).transpose()?;
+        Ok((self.paths, csv))
     }
 }
+
+/// One agent's recorded path: (step, x, y) per recorded step.
+pub type AgentPath = Vec<(u64, f64, f64)>;
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {

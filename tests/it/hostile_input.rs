@@ -159,3 +159,28 @@ fn a_recorded_crowd_state_with_touching_or_overlapping_bodies_can_start() {
     );
     assert!(sim.metrics().iter().all(|m| m.reached_step.is_some()));
 }
+
+#[test]
+fn a_run_whose_outputs_cannot_all_be_written_keeps_the_previous_set_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = out.to_str().unwrap();
+    let scene = "scenarios/hallway_standard.yaml";
+    assert!(ipgsim(&["run", scene, "--out", o]).status.success());
+    let read = |name: &str| std::fs::read(out.join(name)).unwrap();
+    let (csv, json) = (read("trajectory.csv"), read("episode.json"));
+    // A folder where the picture goes: the run must fail before replacing anything.
+    std::fs::remove_file(out.join("trajectory.svg")).unwrap();
+    std::fs::create_dir(out.join("trajectory.svg")).unwrap();
+    let r = ipgsim(&["run", scene, "--steps", "5", "--out", o]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("trajectory.svg"));
+    assert_eq!(read("trajectory.csv"), csv, "the old csv is kept");
+    assert_eq!(read("episode.json"), json, "the old json is kept");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left behind: {left:?}");
+}

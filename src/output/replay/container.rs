@@ -161,6 +161,11 @@ struct PlansHeader {
 
 /// Writes `log` to `path` as a plans file (whole or not at all).
 pub fn write_plans(path: &Path, log: &PlanLog) -> std::io::Result<()> {
+    write_atomic(path, &plans_bytes(log))
+}
+
+/// The bytes of `plans.safetensors` for `log` (see [`write_plans`]).
+pub fn plans_bytes(log: &PlanLog) -> Vec<u8> {
     let mut t = Tensors::default();
     add_plans(&mut t, log);
     let header = PlansHeader {
@@ -170,10 +175,7 @@ pub fn write_plans(path: &Path, log: &PlanLog) -> std::io::Result<()> {
         statuses: log.statuses.clone(),
     };
     let json = serde_json::to_string(&header).expect("header serialises");
-    write_atomic(
-        path,
-        &t.serialize(HashMap::from([("plans".to_string(), json)])),
-    )
+    t.serialize(HashMap::from([("plans".to_string(), json)]))
 }
 
 /// Reads a plans file written by [`write_plans`].

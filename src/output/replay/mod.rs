@@ -14,7 +14,7 @@ mod load;
 mod record;
 
 pub use container::{
-    ContainerError, PLANS_FILE, read_plans, read_replay, replay_bytes, write_plans,
+    ContainerError, PLANS_FILE, plans_bytes, read_plans, read_replay, replay_bytes, write_plans,
 };
 pub use html::{REPLAY_FILE, replay_from_html, replay_html};
 pub use load::{LoadError, load_dir, replay_page};
