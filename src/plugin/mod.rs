@@ -15,6 +15,7 @@
 //! Thread safety: one plugin handle belongs to one agent; the simulation may call it from
 //! any worker thread, never from two at once.
 
+mod image;
 mod native;
 
 use std::path::{Path, PathBuf};

@@ -59,6 +59,12 @@ fn static_text(p: *const c_char, what: &str, path: &str) -> Result<String, Plugi
 /// then the vtable's version and struct sizes, and reads its name, version and manifest.
 pub(super) fn open(path: &Path) -> Result<Opened, PluginError> {
     let shown = path.display().to_string();
+    if let Some(message) = super::image::truncated_elf(path) {
+        return Err(PluginError::Open {
+            path: shown,
+            message,
+        });
+    }
     // SAFETY: loading a library runs its initialisers. Plugins are trusted native code
     // by contract (the user names them; README: load only what you built).
     let lib = unsafe { Library::new(path) }.map_err(|e| PluginError::Open {

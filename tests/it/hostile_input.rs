@@ -184,3 +184,30 @@ fn a_run_whose_outputs_cannot_all_be_written_keeps_the_previous_set_whole() {
         .collect();
     assert!(left.is_empty(), "temporaries left behind: {left:?}");
 }
+
+#[test]
+fn a_truncated_library_given_as_a_plugin_is_refused_not_mapped() {
+    let bin = std::fs::read(env!("CARGO_BIN_EXE_ipgsim")).unwrap();
+    if bin.get(..4) != Some(b"\x7fELF") {
+        return; // the check is for ELF systems
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("libcut.so");
+    std::fs::write(&cut, &bin[..3000]).unwrap();
+    let o = ipgsim(&[
+        "validate",
+        "scenarios/hallway_standard.yaml",
+        "--plugin",
+        cut.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an exit code, not a signal: {o:?}"
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("truncated ELF") && err.contains("libcut.so"),
+        "{err}"
+    );
+}
