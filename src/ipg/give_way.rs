@@ -11,7 +11,7 @@ use super::config::GiveWayConfig;
 use crate::agent::AgentId;
 use crate::geometry::{Shape, Vec2};
 use crate::map::{Map, Obstacle};
-use crate::planner::Observation;
+use crate::planner::{Observation, ObservedAgent};
 use crate::route::CostToGo;
 
 /// One agent making way: where it waits, for whom, since which step.
@@ -44,6 +44,30 @@ struct Body {
     reactive: bool,
 }
 
+impl Body {
+    /// The ego as the rule sees it.
+    fn ego(obs: &Observation<'_>) -> Self {
+        Body {
+            id: obs.ego.id,
+            p: obs.ego.state.position(),
+            r: obs.ego.radius,
+            goal: obs.ego.goal.position(),
+            reactive: true,
+        }
+    }
+
+    /// An observed agent, heading for its estimated goal.
+    fn seen(o: &ObservedAgent) -> Self {
+        Body {
+            id: o.id,
+            p: o.state.position(),
+            r: o.radius,
+            goal: o.goal_estimate.position(),
+            reactive: o.reactive,
+        }
+    }
+}
+
 impl GiveWay {
     /// True while the ego or an agent it imagines is making way.
     pub(super) fn active(&self) -> bool {
@@ -58,24 +82,9 @@ impl GiveWay {
         obs: &Observation<'_>,
         neighbours: &[usize],
     ) -> bool {
-        let ego = Body {
-            id: obs.ego.id,
-            p: obs.ego.state.position(),
-            r: obs.ego.radius,
-            goal: obs.ego.goal.position(),
-            reactive: true,
-        };
+        let ego = Body::ego(obs);
         let mut bodies = vec![ego];
-        bodies.extend(neighbours.iter().map(|&k| {
-            let o = &obs.others[k];
-            Body {
-                id: o.id,
-                p: o.state.position(),
-                r: o.radius,
-                goal: o.goal_estimate.position(),
-                reactive: o.reactive,
-            }
-        }));
+        bodies.extend(neighbours.iter().map(|&k| Body::seen(&obs.others[k])));
         let routes: Vec<Vec<Vec2>> = bodies.iter().map(|b| route(obs.map, b)).collect();
         // The ego and those whose route it blocks or who block its route.
         let blocks = |a: usize, b: usize| {
@@ -178,22 +187,8 @@ impl GiveWay {
     /// for has passed (its remaining route no longer comes near the yielder's).
     pub(super) fn release(&mut self, cfg: &GiveWayConfig, obs: &Observation<'_>) {
         let map = obs.map;
-        let ego = Body {
-            id: obs.ego.id,
-            p: obs.ego.state.position(),
-            r: obs.ego.radius,
-            goal: obs.ego.goal.position(),
-            reactive: true,
-        };
-        let body = |id: AgentId| {
-            obs.others.iter().find(|o| o.id == id).map(|o| Body {
-                id,
-                p: o.state.position(),
-                r: o.radius,
-                goal: o.goal_estimate.position(),
-                reactive: o.reactive,
-            })
-        };
+        let ego = Body::ego(obs);
+        let body = |id: AgentId| obs.others.iter().find(|o| o.id == id).map(Body::seen);
         let over = |y: &Yielding| obs.step >= y.since + cfg.hold as u64;
         let passed = |a: &Body, b: &Body| {
             polyline_distance(&route(map, a), &route(map, b)) >= a.r + b.r + cfg.margin

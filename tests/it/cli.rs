@@ -1,15 +1,7 @@
 //! The `ipgsim` binary: outputs, exit codes, listings.
 
-use crate::common;
+use crate::common::ipgsim;
 use std::process::Command;
-
-fn ipgsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ipgsim"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
 
 #[test]
 fn run_writes_its_four_outputs() {

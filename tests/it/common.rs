@@ -5,6 +5,15 @@ pub fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Runs the `ipgsim` binary from the repository root.
+pub fn ipgsim(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_ipgsim"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
 /// Loads a scene from YAML text as if it were a file in scenarios/.
 pub fn scene(yaml: &str) -> Result<Scene, ipgsim::SceneError> {
     Scene::from_yaml(yaml, "test.yaml", Some(&root().join("scenarios")))

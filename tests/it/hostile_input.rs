@@ -2,15 +2,7 @@
 //! is wrong, never a panic.
 
 use crate::common;
-use std::process::Command;
-
-fn ipgsim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ipgsim"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
+use crate::common::ipgsim;
 
 #[test]
 fn an_agent_name_longer_than_any_format_width_runs_and_prints() {
