@@ -22,6 +22,28 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// Distance from `p` to the segment `a`-`b` (m).
+pub fn segment_point_distance(a: Vec2, b: Vec2, p: Vec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.dot(&ab);
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
+}
+
+/// Distance from `p` to the polyline through `line` (m; one point is a polyline too).
+pub fn polyline_point_distance(line: &[Vec2], p: Vec2) -> f64 {
+    if line.len() == 1 {
+        return (line[0] - p).norm();
+    }
+    line.windows(2)
+        .map(|s| segment_point_distance(s[0], s[1], p))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// An axis-aligned rectangle given by its corners (used for the boundary and zones).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

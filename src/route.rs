@@ -66,6 +66,53 @@ impl Grid {
             ny: (domain.height() / cell).ceil().max(1.0) as usize,
         }
     }
+    /// The grid over the whole map: cells as fine as `MIN_CELL`, at most
+    /// `MAX_CELLS_PER_SIDE` a side.
+    fn whole_map(map: &Map) -> Self {
+        let b = map.boundary;
+        Self::new(
+            b,
+            (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
+        )
+    }
+    /// Dijkstra from `source`, at path length `d0` (m), through the cells `passable`
+    /// allows: `settle(cell, length)` sees each cell as its length becomes final and ends
+    /// the search by returning true. Returns the lengths found (infinite where not reached).
+    fn dijkstra(
+        &self,
+        source: usize,
+        d0: f64,
+        passable: &dyn Fn(usize) -> bool,
+        mut settle: impl FnMut(usize, f64) -> bool,
+    ) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; self.len()];
+        dist[source] = d0;
+        let mut heap = BinaryHeap::new();
+        heap.push(Open {
+            f: d0,
+            g: 0.0,
+            cell: source,
+        });
+        while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
+            if du > dist[u] {
+                continue;
+            }
+            if settle(u, du) {
+                break;
+            }
+            for (v, step) in self.neighbours(u, Some(passable)) {
+                if du + step < dist[v] {
+                    dist[v] = du + step;
+                    heap.push(Open {
+                        f: dist[v],
+                        g: 0.0,
+                        cell: v,
+                    });
+                }
+            }
+        }
+        dist
+    }
     fn len(&self) -> usize {
         self.nx * self.ny
     }
@@ -173,9 +220,8 @@ pub fn route_keeping(map: &Map, start: Vec2, goal: Vec2, clearance: f64) -> Opti
     if segment_is_clear(map, start, goal, clearance) {
         return Some(vec![goal]);
     }
-    let b = map.boundary;
-    let cell = (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
-    grid_route(map, &b, start, goal, clearance, cell)
+    let grid = Grid::whole_map(map);
+    grid_route(map, &grid.domain, start, goal, clearance, grid.cell)
 }
 
 fn grid_route(
@@ -299,11 +345,7 @@ pub fn nearest_spot(
     if accept(start) {
         return Some((start, 0.0));
     }
-    let b = map.boundary;
-    let grid = Grid::new(
-        b,
-        (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
-    );
+    let grid = Grid::whole_map(map);
     let s = grid.index(start);
     // 0: not yet known, 1: passable, 2: not.
     let known: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
@@ -316,36 +358,18 @@ pub fn nearest_spot(
         }
         k => k == 1,
     };
-    let mut dist = vec![f64::INFINITY; grid.len()];
-    dist[s] = 0.0;
-    let mut heap = BinaryHeap::new();
-    heap.push(Open {
-        f: 0.0,
-        g: 0.0,
-        cell: s,
-    });
-    while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
-        if du > dist[u] {
-            continue;
-        }
+    let mut found = None;
+    grid.dijkstra(s, 0.0, &passable, |u, du| {
         if du > max_distance {
-            return None;
+            return true;
         }
         if u != s && accept(grid.center(u)) {
-            return Some((grid.center(u), du));
+            found = Some((grid.center(u), du));
+            return true;
         }
-        for (v, step) in grid.neighbours(u, Some(&passable)) {
-            if du + step < dist[v] {
-                dist[v] = du + step;
-                heap.push(Open {
-                    f: dist[v],
-                    g: 0.0,
-                    cell: v,
-                });
-            }
-        }
-    }
-    None
+        false
+    });
+    found
 }
 
 // Start and goal may be closer to a wall than the wanted clearance; accept segments
@@ -370,39 +394,14 @@ impl CostToGo {
     /// Builds the field of `goal` over the whole map, through cells at least `clearance`
     /// from obstacles and the boundary.
     pub fn build(map: &Map, goal: Vec2, clearance: f64) -> Self {
-        let b = map.boundary;
-        let grid = Grid::new(
-            b,
-            (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
-        );
+        let grid = Grid::whole_map(map);
         let free: Vec<bool> = (0..grid.len())
             .map(|i| self::clearance(map, grid.center(i)) >= clearance)
             .collect();
-        let mut dist = vec![f64::INFINITY; grid.len()];
         let g = grid.index(goal);
-        dist[g] = (grid.center(g) - goal).norm();
-        let mut heap = BinaryHeap::new();
-        heap.push(Open {
-            f: dist[g],
-            g: 0.0,
-            cell: g,
+        let dist = grid.dijkstra(g, (grid.center(g) - goal).norm(), &|i| free[i], |_, _| {
+            false
         });
-        let passable = |i: usize| free[i];
-        while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
-            if du > dist[u] {
-                continue;
-            }
-            for (v, step) in grid.neighbours(u, Some(&passable)) {
-                if du + step < dist[v] {
-                    dist[v] = du + step;
-                    heap.push(Open {
-                        f: dist[v],
-                        g: 0.0,
-                        cell: v,
-                    });
-                }
-            }
-        }
         Self { grid, dist, goal }
     }
 

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use super::config::GiveWayConfig;
 use crate::agent::AgentId;
-use crate::geometry::{Shape, Vec2};
+use crate::geometry::{Shape, Vec2, polyline_point_distance};
 use crate::map::{Map, Obstacle};
 use crate::planner::{Observation, ObservedAgent};
 use crate::route::CostToGo;
@@ -19,9 +19,9 @@ use crate::route::CostToGo;
 pub(super) struct Yielding {
     /// Where it waits (m).
     pub(super) spot: Vec2,
-    /// The agents it makes way for (for the ego's own yielding), each where it was
-    /// last seen and where it heads (an agent out of sight has not passed).
-    pub(super) for_agents: Vec<(AgentId, Vec2, f64, Vec2)>,
+    /// The agents it makes way for (for the ego's own yielding), each as last seen (an
+    /// agent out of sight has not passed).
+    pub(super) for_agents: Vec<Body>,
     /// The step it started.
     pub(super) since: u64,
 }
@@ -36,7 +36,8 @@ pub(super) struct GiveWay {
 }
 
 /// An agent as the rule sees it.
-struct Body {
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Body {
     id: AgentId,
     p: Vec2,
     r: f64,
@@ -171,7 +172,7 @@ impl GiveWay {
             for_agents: part
                 .iter()
                 .filter(|&&b| b != a)
-                .map(|&b| (bodies[b].id, bodies[b].p, bodies[b].r, bodies[b].goal))
+                .map(|&b| bodies[b].clone())
                 .collect(),
             since: obs.step,
         };
@@ -188,46 +189,44 @@ impl GiveWay {
     pub(super) fn release(&mut self, cfg: &GiveWayConfig, obs: &Observation<'_>) {
         let map = obs.map;
         let ego = Body::ego(obs);
+        // The ego's route, planned once and only if some yielding needs it.
+        let ego_route = std::cell::OnceCell::new();
+        let ego_route = || ego_route.get_or_init(|| route(map, &ego));
         let body = |id: AgentId| obs.others.iter().find(|o| o.id == id).map(Body::seen);
         let over = |y: &Yielding| obs.step >= y.since + cfg.hold as u64;
-        let passed = |a: &Body, b: &Body| {
-            polyline_distance(&route(map, a), &route(map, b)) >= a.r + b.r + cfg.margin
-        };
+        // Whether `b` has passed the ego: their remaining routes keep the bodies apart.
+        let apart = |d: f64, b: &Body| d >= ego.r + b.r + cfg.margin;
         if let Some(y) = &mut self.own {
             let mut gone = Vec::new();
-            for (id, p, r, goal) in &mut y.for_agents {
-                match body(*id) {
-                    Some(b) => (*p, *r, *goal) = (b.p, b.r, b.goal),
+            for b in &mut y.for_agents {
+                match body(b.id) {
+                    Some(seen) => *b = seen,
                     // Looking where it was and not seeing it: it has moved on.
-                    None if in_view(obs, *p) => gone.push(*id),
+                    None if in_view(obs, b.p) => gone.push(b.id),
                     None => {}
                 }
             }
             let done = over(y)
-                || y.for_agents.iter().all(|&(id, p, r, goal)| {
-                    let b = Body {
-                        id,
-                        p,
-                        r,
-                        goal,
-                        reactive: true,
-                    };
-                    gone.contains(&id) || passed(&ego, &b)
+                || y.for_agents.iter().all(|b| {
+                    gone.contains(&b.id) || apart(polyline_distance(ego_route(), &route(map, b)), b)
                 });
             if done {
                 self.own = None;
             }
         }
-        self.others
-            .retain(|&id, y| !over(y) && body(id).is_some_and(|b| !passed(&b, &ego)));
+        self.others.retain(|&id, y| {
+            !over(y)
+                && body(id)
+                    .is_some_and(|b| !apart(polyline_distance(&route(map, &b), ego_route()), &b))
+        });
     }
 
     /// While the ego makes way: its spot, and the heading that faces the agent it waits
     /// for (so that it sees when that one has passed).
     pub(super) fn own_spot(&self) -> Option<(Vec2, Option<f64>)> {
         let y = self.own.as_ref()?;
-        let heading = y.for_agents.first().and_then(|&(_, p, _, _)| {
-            let d = p - y.spot;
+        let heading = y.for_agents.first().and_then(|b| {
+            let d = b.p - y.spot;
             (d.norm() > 1e-6).then(|| d.y.atan2(d.x))
         });
         Some((y.spot, heading))
@@ -253,28 +252,6 @@ fn route(map: &Map, b: &Body) -> Vec<Vec2> {
     let mut r = vec![b.p];
     r.extend(crate::route::plan_route(map, b.p, b.goal, b.r + 0.1, b.r));
     r
-}
-
-/// Distance from `p` to the segment `a`-`b` (m).
-fn segment_point_distance(a: Vec2, b: Vec2, p: Vec2) -> f64 {
-    let ab = b - a;
-    let len2 = ab.dot(&ab);
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).norm()
-}
-
-/// Distance from `p` to the polyline `line` (m; a single point is a polyline too).
-fn polyline_point_distance(line: &[Vec2], p: Vec2) -> f64 {
-    if line.len() == 1 {
-        return (line[0] - p).norm();
-    }
-    line.windows(2)
-        .map(|s| segment_point_distance(s[0], s[1], p))
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Distance between two polylines (m), sampling `a` every 5 cm.

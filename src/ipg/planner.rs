@@ -472,7 +472,9 @@ impl Planner for IpgPlanner {
     /// the route follower when alone; else the imagined game, solved.
     fn plan(&mut self, obs: &Observation<'_>) -> Result<Plan, PlannerError> {
         let mut remembered = self.memory.remember(self.cfg.memory, obs);
-        let deadlock = {
+        // The players (the goals changed below do not change who they are) and the
+        // deadlock watch, on what the ego sees.
+        let (neighbours, deadlock) = {
             let seen = Observation {
                 others: &remembered,
                 ..*obs
@@ -483,10 +485,12 @@ impl Planner for IpgPlanner {
                 self.give_way.release(&gw, &seen);
             }
             let give_way = &mut self.give_way;
-            self.deadlock
-                .update(self.cfg.deadlock, &mut self.rng, &seen, &neighbours, || {
-                    gw.enabled && !give_way.active() && give_way.decide(&gw, &seen, &neighbours)
-                })
+            let deadlock =
+                self.deadlock
+                    .update(self.cfg.deadlock, &mut self.rng, &seen, &neighbours, || {
+                        gw.enabled && !give_way.active() && give_way.decide(&gw, &seen, &neighbours)
+                    });
+            (neighbours, deadlock)
         };
         // Whoever makes way heads for its spot, in the ego's plan and in its game.
         let mut ego = obs.ego;
@@ -506,7 +510,6 @@ impl Planner for IpgPlanner {
             ..*obs
         };
         let obs = &with_memory;
-        let neighbours = self.neighbours(obs);
         if let Some(plan) = self.dock(obs) {
             return Ok(plan);
         }

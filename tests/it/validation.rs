@@ -301,17 +301,24 @@ fn a_star_polygon_is_not_convex() {
     assert_eq!(e.path, "obstacles[0].vertices", "{e}");
 }
 
-#[test]
-fn perception_errors_from_a_profile_point_into_the_profile() {
+/// The error of a scene whose one agent uses profile `name` with the text `profile`,
+/// from `agents/NAME.yaml` beside it.
+fn profile_error(name: &str, profile: &str) -> SceneError {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("agents")).unwrap();
-    std::fs::write(
-        dir.path().join("agents/far.yaml"),
+    std::fs::write(dir.path().join(format!("agents/{name}.yaml")), profile).unwrap();
+    let yaml = format!(
+        "name: s\nboundary: {{min: [-5, -5], max: [5, 5]}}\nagents:\n  - {{profile: {name}, start: {{position: [0, 0]}}, goal: {{position: [3, 0]}}}}\n"
+    );
+    ipgsim::Scene::from_yaml(&yaml, "s.yaml", Some(dir.path())).unwrap_err()
+}
+
+#[test]
+fn perception_errors_from_a_profile_point_into_the_profile() {
+    let e = profile_error(
+        "far",
         "radius: 0.3\nperception:\n  range: -1\nplanner: {type: blind}\n",
-    )
-    .unwrap();
-    let yaml = "name: s\nboundary: {min: [-5, -5], max: [5, 5]}\nagents:\n  - {profile: far, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n";
-    let e = ipgsim::Scene::from_yaml(yaml, "s.yaml", Some(dir.path())).unwrap_err();
+    );
     assert!(e.file.ends_with("far.yaml"), "{e}");
     assert_eq!(
         (e.path.as_str(), e.line),
@@ -322,15 +329,7 @@ fn perception_errors_from_a_profile_point_into_the_profile() {
 
 #[test]
 fn planner_errors_from_a_profile_have_a_line() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::create_dir(dir.path().join("agents")).unwrap();
-    std::fs::write(
-        dir.path().join("agents/slow.yaml"),
-        "radius: 0.3\nplanner:\n  type: blind\n  speed: 0\n",
-    )
-    .unwrap();
-    let yaml = "name: s\nboundary: {min: [-5, -5], max: [5, 5]}\nagents:\n  - {profile: slow, start: {position: [0, 0]}, goal: {position: [3, 0]}}\n";
-    let e = ipgsim::Scene::from_yaml(yaml, "s.yaml", Some(dir.path())).unwrap_err();
+    let e = profile_error("slow", "radius: 0.3\nplanner:\n  type: blind\n  speed: 0\n");
     assert_eq!(e.path, "planner.speed");
     assert_eq!(e.line, Some(4), "{e}");
 }
