@@ -88,8 +88,9 @@ pub struct IpgConfig {
     /// the paper). Default true.
     pub safety_filter: bool,
     /// Agents known not to react to others (`blind` ones: their planner says so) are
-    /// imagined keeping their speed and heading (their inputs weigh
-    /// `NON_REACTIVE_INPUT_WEIGHT` in the game), so giving way is the ego's alone. False
+    /// imagined driving their own way: along their route to their goal at their speed
+    /// (the difference from those predicted inputs weighs `NON_REACTIVE_INPUT_WEIGHT` in
+    /// the game), so giving way is the ego's alone. False
     /// plays them as cooperative players, as the paper does every agent. (The safety
     /// filter still expects everyone to brake: expecting them to keep going left the ego
     /// no safe manoeuvre more often, and the fallback then drove it into them.) Not in

@@ -7,12 +7,13 @@ use super::game::{Game, GameAgent, InputBounds, ObstacleShape, ObstacleTerm, Wal
 use super::planner::IpgPlanner;
 use crate::dynamics::{Limits, State};
 use crate::geometry::{Shape, Vec2};
-use crate::planner::Observation;
+use crate::planner::{Observation, ObservedAgent};
 use crate::route::CostToGo;
+use crate::steering::{approach_speed, track};
 
-/// Input weight of an agent known not to react, in the game (`predict_non_reactive`):
-/// against the safety weight (40) and goal weights (0.05) of the profile, its imagined
-/// controls stay within about 1% of none.
+/// Input weight of an agent known not to react, in the game (`predict_non_reactive`), on
+/// the difference from its predicted inputs: against the safety weight (40) and goal
+/// weights (0.05) of the profile, its imagined controls stay within about 1% of those.
 pub const NON_REACTIVE_INPUT_WEIGHT: f64 = 1.0e4;
 
 impl IpgPlanner {
@@ -76,15 +77,19 @@ impl IpgPlanner {
             r: cfg.input_weights,
             qf,
             bounds: ego_bounds,
+            u_ref: Vec::new(),
         }];
+        let dt = cfg.plan_dt.unwrap_or(obs.dt);
         for (n, &k) in neighbours.iter().enumerate() {
             let o = &obs.others[k];
-            // An agent known not to react keeps its speed and heading: inputs so costly
-            // that giving way is the ego's alone.
-            let r = if cfg.predict_non_reactive && !o.reactive {
-                [NON_REACTIVE_INPUT_WEIGHT; 2]
+            // An agent known not to react drives its own way, as predicted along its
+            // route: inputs so costly that giving way is the ego's alone. Others are
+            // imagined with the ego's limits, shrunk when conservative.
+            let (r, u_ref, factor) = if cfg.predict_non_reactive && !o.reactive {
+                let u_ref = self.predicted_inputs(obs, o, &ego.limits, dt);
+                ([NON_REACTIVE_INPUT_WEIGHT; 2], u_ref, 1.0)
             } else {
-                cfg.input_weights
+                (cfg.input_weights, Vec::new(), factor)
             };
             agents.push(GameAgent {
                 x0: to4(o.state),
@@ -92,8 +97,8 @@ impl IpgPlanner {
                 q: cfg.goal_weights,
                 r,
                 qf,
-                // Others are imagined with the ego's limits, shrunk when conservative.
                 bounds: bounds(&ego.limits, factor),
+                u_ref,
             });
         }
         // Safety distance: the ego's, raised by deadlock resolution, adapted to speed.
@@ -144,7 +149,7 @@ impl IpgPlanner {
         }
         let b = obs.map.boundary;
         let game = Game {
-            dt: cfg.plan_dt.unwrap_or(obs.dt),
+            dt,
             agents,
             pair_weight: cfg.safety_weight,
             safety_distance: d_safe,
@@ -161,6 +166,59 @@ impl IpgPlanner {
             bounds_weight: cfg.bounds_weight,
         };
         (game, d_safe)
+    }
+}
+
+impl IpgPlanner {
+    /// The inputs with which `o`, an agent known not to react, is predicted to drive over
+    /// the horizon (steps of `dt`): along its route to its goal (the route field
+    /// [`IpgPlanner::goals`] built, else the straight line), keeping its speed but
+    /// slowing to turn and to stop at the goal, turning with the `blind` planner's
+    /// default gain; within the ego's `limits` (its own are not observed).
+    fn predicted_inputs(
+        &self,
+        obs: &Observation<'_>,
+        o: &ObservedAgent,
+        limits: &Limits,
+        dt: f64,
+    ) -> Vec<[f64; 2]> {
+        const HEADING_GAIN: f64 = 2.0;
+        let goal = o.goal_estimate.position();
+        let field = self.fields.get(&(goal.x.to_bits(), goal.y.to_bits()));
+        let speed = o.state.v.max(0.0);
+        let mut s = o.state;
+        let mut u = Vec::with_capacity(self.cfg.horizon);
+        for _ in 0..self.cfg.horizon {
+            let p = s.position();
+            let (target, remaining) = match field {
+                Some(f) => (f.steer(obs.map, p, o.radius), f.distance(p)),
+                None => (goal, (goal - p).norm()),
+            };
+            let d = target - p;
+            let (heading, v) = if d.norm() < 1e-6 {
+                (s.theta, 0.0)
+            } else {
+                let heading = d.y.atan2(d.x);
+                let err = crate::geometry::wrap_angle(heading - s.theta);
+                let remaining = if remaining.is_finite() {
+                    remaining
+                } else {
+                    d.norm()
+                };
+                (heading, approach_speed(speed, remaining, err, limits.a_max))
+            };
+            let (a, w) = track(&s, heading, v, HEADING_GAIN, limits, dt);
+            u.push([a, w]);
+            // The game's own (Euler) dynamics, so the reference is exactly drivable.
+            let (sin, cos) = s.theta.sin_cos();
+            s = State::new(
+                s.x + dt * s.v * cos,
+                s.y + dt * s.v * sin,
+                s.theta + dt * w,
+                s.v + dt * a,
+            );
+        }
+        u
     }
 }
 

@@ -41,10 +41,11 @@ impl IpgPlanner {
                 }
             }
         }
-        let mut inits = vec![if have_warm {
+        predicted(game, &mut warm);
+        let inits = vec![if have_warm {
             ("warm", warm)
         } else {
-            ("zero", vec![0.0; t_len * nu])
+            ("zero", predicted_or_zero(game, t_len))
         }];
         let m = self.cfg.multiple_solutions;
         // Far from everyone along the warm-started plan, the game is not yet an
@@ -52,8 +53,24 @@ impl IpgPlanner {
         if !m.enabled || (have_warm && (!explore || quiet(game, &inits[0].1, quiet_gap))) {
             return inits;
         }
+        self.explorations(game, limits, t_len, have_warm, inits)
+    }
+
+    /// The initialisations beyond the warm start, appended to `inits`; every one has the
+    /// predicted agents' inputs (see [`predicted`]).
+    fn explorations(
+        &mut self,
+        game: &Game,
+        limits: &Limits,
+        t_len: usize,
+        have_warm: bool,
+        mut inits: Vec<(&'static str, Vec<f64>)>,
+    ) -> Vec<(&'static str, Vec<f64>)> {
+        let n = game.n();
+        let nu = 2 * n;
+        let m = self.cfg.multiple_solutions;
         if have_warm {
-            inits.push(("zero", vec![0.0; t_len * nu]));
+            inits.push(("zero", predicted_or_zero(game, t_len)));
         }
         let biases = [
             ("accelerate", [m.bias[0], 0.0]),
@@ -74,6 +91,7 @@ impl IpgPlanner {
                     u[t * nu + 2 * i + 1] = bias[1] + nw.sample(&mut self.rng);
                 }
             }
+            predicted(game, &mut u);
             inits.push((name, u));
         }
         if m.single_agent {
@@ -82,7 +100,9 @@ impl IpgPlanner {
         // Only from (near) standstill, where iLQR cannot find a turn by itself; in motion
         // it would mostly add plans that count on others to clear the way.
         if m.goal_directed && game.agents[0].x0[3].abs() < 0.1 {
-            inits.push(("goal_directed", goal_directed(game, limits, t_len)));
+            let mut u = goal_directed(game, limits, t_len);
+            predicted(game, &mut u);
+            inits.push(("goal_directed", u));
         }
         inits
     }
@@ -96,6 +116,9 @@ impl IpgPlanner {
             .get_or_insert_with(|| Workspace::new(4, 2, t_len));
         let mut out = vec![0.0; t_len * 2 * n];
         for i in 0..n {
+            if !game.agents[i].u_ref.is_empty() {
+                continue; // filled in by `predicted` below
+            }
             let solo = Game {
                 agents: vec![game.agents[i].clone()],
                 ..game.clone()
@@ -108,8 +131,28 @@ impl IpgPlanner {
                 out[t * 2 * n + 2 * i + 1] = ws.us[2 * t + 1];
             }
         }
+        predicted(game, &mut out);
         out
     }
+}
+
+/// Writes each predicted agent's reference inputs (`GameAgent::u_ref`) into its columns
+/// of `u` (flattened, `T x 2N`): it is imagined driving as predicted from the start.
+fn predicted(game: &Game, u: &mut [f64]) {
+    let nu = 2 * game.n();
+    for (i, a) in game.agents.iter().enumerate() {
+        for (t, r) in a.u_ref.iter().enumerate().take(u.len() / nu) {
+            u[t * nu + 2 * i] = r[0];
+            u[t * nu + 2 * i + 1] = r[1];
+        }
+    }
+}
+
+/// Zeros, but the predicted agents' reference inputs.
+fn predicted_or_zero(game: &Game, t_len: usize) -> Vec<f64> {
+    let mut u = vec![0.0; t_len * 2 * game.n()];
+    predicted(game, &mut u);
+    u
 }
 
 /// Controls that turn the ego (agent 0) toward its goal and drive there, others idle.

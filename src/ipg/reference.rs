@@ -134,6 +134,7 @@ pub fn parse(json: &str) -> Result<ReferenceGame, String> {
             r: a.r,
             qf: a.qf,
             bounds,
+            u_ref: Vec::new(),
         })
         .collect();
     let obstacles = f

@@ -1,6 +1,7 @@
 //! Agents known not to react (`blind`): others observe them as such, and an IPG agent
-//! imagines them keeping their speed and heading (`predict_non_reactive`) instead of
-//! giving way in its game, which it does for cooperative agents.
+//! imagines them driving their own way along their route, at their speed
+//! (`predict_non_reactive`), instead of giving way in its game, which it does for
+//! cooperative agents.
 
 use crate::common::{open_scene, scene};
 use ipgsim::AgentId;
@@ -15,6 +16,18 @@ fn head_on(other: &str, predict: bool) -> String {
             "  - {{profile: ipg, planner: {{type: ipg, predict_non_reactive: {predict}}}, start: {{position: [0, 0], heading: 0}}, goal: {{position: [8, 0]}}}}\n\
              \x20 - {{profile: {other}, start: {{position: [4, 0.1], heading: 3.14159, speed: 1.0}}, goal: {{position: [-6, 0.1]}}}}\n"
         ),
+    )
+}
+
+/// The T-junction of `builtin:t_intersection` (1.2 m passages: the arms along y = 0, the
+/// stem up from x = 0) with the given agents.
+fn t_junction(agents: &str) -> String {
+    format!(
+        "name: t\ndt: 0.1\nmax_steps: 300\nboundary: {{min: [-6, -0.6], max: [6, 6]}}\n\
+         obstacles:\n\
+         \x20 - {{shape: rectangle, center: [-3.3, 3.3], size: [5.4, 5.4]}}\n\
+         \x20 - {{shape: rectangle, center: [3.3, 3.3], size: [5.4, 5.4]}}\n\
+         agents:\n{agents}"
     )
 }
 
@@ -70,4 +83,26 @@ fn ipg_imagines_a_blind_agent_keeping_its_way_and_a_cooperative_one_giving_way()
         played > 0.08 && cooperative > 0.08,
         "played as cooperative, the other gives way in the game: {played} m, {cooperative} m"
     );
+}
+
+#[test]
+fn ipg_predicts_a_blind_agent_turning_along_its_route_round_a_corner() {
+    // The blind agent comes west along the arms and is bound up the stem; the IPG agent,
+    // further west on the arms, sees it. Kept straight, the blind agent would be imagined
+    // driving on west through the IPG agent; along its route it turns north into the stem.
+    let yaml = t_junction(
+        "  - {profile: ipg, start: {position: [-4.5, 0], heading: 0}, goal: {position: [4.5, 0]}}\n\
+         \x20 - {profile: blind, start: {position: [2.5, 0], heading: 3.14159, speed: 0.8}, goal: {position: [0, 4.0]}}\n",
+    );
+    let states = first_prediction(&yaml);
+    let last = states.last().unwrap();
+    assert!(
+        last.y > 1.5 && last.x.abs() < 0.6,
+        "predicted to end at {last:?}, not up the stem"
+    );
+    // Round the corner without cutting through the block (body radius 0.35 m).
+    for s in &states {
+        let in_block = s.y > 0.6 - 0.3 && s.x.abs() > 0.6 - 0.3;
+        assert!(!in_block, "predicted through the block corner at {s:?}");
+    }
 }

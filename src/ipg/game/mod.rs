@@ -2,10 +2,11 @@
 //! problem (paper, Appendix B), as [`ilqr::Dynamics`] and [`ilqr::Cost`].
 //!
 //! Stage cost at `(x_t, u_t)`, summed over agents `i` and pairs `i < j`:
-//! goal `(x_i-g_i)' Q_i (x_i-g_i)`, input `u_i' R_i u_i`, pair safety
-//! `D (d_ij - d_safe)^2` when `d_ij < d_safe`, reverse driving `B |v_i|` when `v_i < 0`,
-//! obstacles `W (sd - clearance)^2` when `sd < clearance`, walls, and soft input/speed
-//! bounds. Terminal cost: `(x_i-g_i)' Qf_i (x_i-g_i)`.
+//! goal `(x_i-g_i)' Q_i (x_i-g_i)`, input `(u_i-r_i)' R_i (u_i-r_i)` (the reference
+//! `r_i` zero unless predicted), pair safety `D (d_ij - d_safe)^2` when `d_ij < d_safe`,
+//! reverse driving `B |v_i|` when `v_i < 0`, obstacles `W (sd - clearance)^2` when
+//! `sd < clearance`, walls, and soft input/speed bounds. Terminal cost:
+//! `(x_i-g_i)' Qf_i (x_i-g_i)`.
 //!
 //! Hessian blocks are made positive semidefinite: the pair block by clipping the
 //! tangential eigenvalue (exact eigenvalue clipping of that 4x4 block), obstacles by
@@ -45,6 +46,19 @@ pub struct GameAgent {
     pub qf: [f64; 4],
     /// Soft bounds on this agent's inputs and speed.
     pub bounds: InputBounds,
+    /// Reference inputs `[a, w]` per stage: the input cost is `(u - u_ref)' R (u - u_ref)`,
+    /// so a heavy `R` makes the agent drive as predicted (an agent known not to react,
+    /// along its route). Stages past its end, and an empty list, have reference zero.
+    pub u_ref: Vec<[f64; 2]>,
+}
+
+/// `u_i - u_ref_i(t)`: the inputs as the input cost sees them.
+#[inline]
+fn input_offset(a: &GameAgent, t: usize, ui: &[f64]) -> [f64; 2] {
+    match a.u_ref.get(t) {
+        Some(r) => [ui[0] - r[0], ui[1] - r[1]],
+        None => [ui[0], ui[1]],
+    }
 }
 
 /// Soft limits penalised as `W * max(0, |a| - a_max)^2` etc.
@@ -134,8 +148,8 @@ impl Game {
         c
     }
 
-    /// The stage cost split into terms.
-    pub fn stage_terms(&self, x: &[f64], u: &[f64]) -> CostTerms {
+    /// The stage cost at stage `t` split into terms.
+    pub fn stage_terms(&self, t_stage: usize, x: &[f64], u: &[f64]) -> CostTerms {
         let mut t = CostTerms::default();
         for (i, a) in self.agents.iter().enumerate() {
             let xi = &x[4 * i..4 * i + 4];
@@ -145,7 +159,8 @@ impl Game {
             if i == 0 {
                 t.ego_goal += g;
             }
-            t.input += a.r[0] * ui[0] * ui[0] + a.r[1] * ui[1] * ui[1];
+            let e = input_offset(a, t_stage, ui);
+            t.input += a.r[0] * e[0] * e[0] + a.r[1] * e[1] * e[1];
             if xi[3] < 0.0 {
                 t.reverse += -self.reverse_weight * xi[3];
             }
@@ -187,7 +202,7 @@ impl Game {
         let horizon = us.len() / nu;
         let mut sum = CostTerms::default();
         for t in 0..horizon {
-            let s = self.stage_terms(&xs[t * nx..(t + 1) * nx], &us[t * nu..(t + 1) * nu]);
+            let s = self.stage_terms(t, &xs[t * nx..(t + 1) * nx], &us[t * nu..(t + 1) * nu]);
             sum.ego_goal += s.ego_goal;
             sum.goal += s.goal;
             sum.input += s.input;
@@ -216,14 +231,15 @@ impl Cost for Game {
     /// The sum of [`Game::stage_terms`], bit for bit (same terms, same accumulation order),
     /// but without the diagnostics split, obstacle gradients, or zero-weight goal entries:
     /// this runs in every line-search trial.
-    fn stage(&self, _t: usize, x: &[f64], u: &[f64]) -> f64 {
+    fn stage(&self, t: usize, x: &[f64], u: &[f64]) -> f64 {
         let (mut goal, mut input, mut safety) = (0.0, 0.0, 0.0);
         let (mut reverse, mut obstacles, mut bounds) = (0.0, 0.0, 0.0);
         for (i, a) in self.agents.iter().enumerate() {
             let xi = &x[4 * i..4 * i + 4];
             let ui = &u[2 * i..2 * i + 2];
             goal += Self::goal_cost_nonzero(a, &a.q, xi);
-            input += a.r[0] * ui[0] * ui[0] + a.r[1] * ui[1] * ui[1];
+            let e = input_offset(a, t, ui);
+            input += a.r[0] * e[0] * e[0] + a.r[1] * e[1] * e[1];
             if xi[3] < 0.0 {
                 reverse += -self.reverse_weight * xi[3];
             }
@@ -274,7 +290,7 @@ impl Cost for Game {
             && self.walls.is_none_or(|wl| w(wl.weight))
     }
 
-    fn stage_derivatives(&self, _t: usize, x: &[f64], u: &[f64], d: &mut StageDerivatives) {
+    fn stage_derivatives(&self, t: usize, x: &[f64], u: &[f64], d: &mut StageDerivatives) {
         let bw = self.bounds_weight;
         for (i, a) in self.agents.iter().enumerate() {
             let o = 4 * i;
@@ -285,8 +301,9 @@ impl Cost for Game {
                 d.lx[o + k] += 2.0 * a.q[k] * diff;
                 d.lxx[(o + k, o + k)] += 2.0 * a.q[k];
             }
+            let e = input_offset(a, t, ui);
             for k in 0..2 {
-                d.lu[2 * i + k] += 2.0 * a.r[k] * ui[k];
+                d.lu[2 * i + k] += 2.0 * a.r[k] * e[k];
                 d.luu[(2 * i + k, 2 * i + k)] += 2.0 * a.r[k];
             }
             if xi[3] < 0.0 {

@@ -18,6 +18,7 @@ fn agent(x0: [f64; 4], goal: [f64; 4]) -> GameAgent {
             v_max: 1.0,
             v_min: Some(-0.3),
         },
+        u_ref: Vec::new(),
     }
 }
 
@@ -399,7 +400,7 @@ fn fast_stage_cost_equals_the_sum_of_the_terms() {
             .map(|(i, v)| v + 0.8 * (0.37 * f + 1.3 * i as f64).sin())
             .collect();
         let u: Vec<f64> = U.iter().map(|v| v * (0.21 * f).cos() * 1.5).collect();
-        let t = g.stage_terms(&x, &u);
+        let t = g.stage_terms(0, &x, &u);
         let sum = t.goal + t.input + t.safety + t.reverse + t.obstacles + t.bounds;
         assert_eq!(g.stage(0, &x, &u).to_bits(), sum.to_bits(), "sample {k}");
         let terms = g.trajectory_terms(&x, &[]);

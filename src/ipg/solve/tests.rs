@@ -24,6 +24,7 @@ fn head_on() -> Game {
             v_max: 1.2,
             v_min: Some(-0.5),
         },
+        u_ref: Vec::new(),
     };
     Game {
         dt: 0.1,
