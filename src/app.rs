@@ -187,7 +187,7 @@ pub fn validate(registry: &Registry, scene: &str) -> Result<String, AppError> {
         "{}: ok ({} agents, {} obstacles, {} zones, dt {} s, max {} steps)",
         s.source,
         s.agents.len(),
-        s.map.obstacles.len(),
+        s.map.obstacles().len(),
         s.zones.len(),
         s.settings.dt,
         s.settings.max_steps

@@ -362,5 +362,8 @@ impl Collider {
     }
 }
 
+mod index;
+pub use index::BoxIndex;
+
 #[cfg(test)]
 mod tests;

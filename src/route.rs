@@ -24,7 +24,7 @@ pub fn clearance(map: &Map, p: Vec2) -> f64 {
 /// True when every point of segment `a`-`b` keeps at least `c` from obstacles and boundary
 /// (exact: segment-to-shape distances).
 pub fn segment_is_clear(map: &Map, a: Vec2, b: Vec2, c: f64) -> bool {
-    map.segment_clearance(a, b) >= c
+    map.segment_clear_of(a, b, c)
 }
 
 #[derive(Copy, Clone, PartialEq)]
@@ -194,7 +194,8 @@ pub fn plan_route(
         let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
         let mut c = clearance;
         loop {
-            if let Some(path) = grid_route(map, &domain, start, goal, c, cell) {
+            let r = grid_route(map, &domain, start, goal, c, cell);
+            if let Some(path) = r {
                 return path;
             }
             if c <= min_clearance {
@@ -235,15 +236,35 @@ fn grid_route(
     let grid = Grid::new(*b, cell);
     let center = |i: usize| grid.center(i);
     let index = |p: Vec2| grid.index(p);
-    // Which cells keep `c`, found as the search reaches them (0: not yet known, 1: free,
-    // 2: blocked): A* looks at a fraction of the grid, and the clearance of a cell is
-    // the search's main cost.
-    let free: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
-    let is_free = |i: usize| match free[i].get() {
+    // Each cell's clearance capped at `c` (NaN: not yet known), found as the search
+    // reaches it: A* looks at a fraction of the grid, and clearances are the search's
+    // main cost. Capped, most cells need only "is anything within c" (no exact distance).
+    let capped: Vec<std::cell::Cell<f64>> = vec![std::cell::Cell::new(f64::NAN); grid.len()];
+    let cap = |i: usize| {
+        let known = capped[i].get();
+        if !known.is_nan() {
+            return known;
+        }
+        let p = center(i);
+        let v = if map.clear_of(p, c) {
+            c
+        } else {
+            clearance(map, p)
+        };
+        capped[i].set(v);
+        v
+    };
+    let is_free = |i: usize| cap(i) >= c;
+    // Cells whose centre keeps c plus half a diagonal: the segment between two such
+    // neighbours keeps c (every point of it lies within half a diagonal of one end, and
+    // clearance changes no faster than distance), so it needs no exact test.
+    let margin = c + 0.5 * std::f64::consts::SQRT_2 * cell;
+    let wide_known: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
+    let wide = |i: usize| match wide_known[i].get() {
         0 => {
-            let f = clearance(map, center(i)) >= c;
-            free[i].set(if f { 1 } else { 2 });
-            f
+            let w = map.clear_of(center(i), margin);
+            wide_known[i].set(if w { 1 } else { 2 });
+            w
         }
         k => k == 1,
     };
@@ -278,12 +299,8 @@ fn grid_route(
         for (v, step) in grid.neighbours(u, Some(&passable)) {
             // On coarse grids a thin wall can sit between two free cell centres.
             if coarse
-                && !segment_is_clear(
-                    map,
-                    center(u),
-                    center(v),
-                    c.min(clearance_at(map, center(u), center(v))),
-                )
+                && !(wide(u) && wide(v))
+                && !segment_is_clear(map, center(u), center(v), c.min(cap(u)).min(cap(v)))
             {
                 continue;
             }
@@ -352,7 +369,7 @@ pub fn nearest_spot(
     let passable = |i: usize| match known[i].get() {
         0 => {
             let p = grid.center(i);
-            let ok = i == s || (self::clearance(map, p) >= clearance && !blocked(p));
+            let ok = i == s || (map.clear_of(p, clearance) && !blocked(p));
             known[i].set(if ok { 1 } else { 2 });
             ok
         }
@@ -396,7 +413,7 @@ impl CostToGo {
     pub fn build(map: &Map, goal: Vec2, clearance: f64) -> Self {
         let grid = Grid::whole_map(map);
         let free: Vec<bool> = (0..grid.len())
-            .map(|i| self::clearance(map, grid.center(i)) >= clearance)
+            .map(|i| map.clear_of(grid.center(i), clearance))
             .collect();
         let g = grid.index(goal);
         let dist = grid.dijkstra(g, (grid.center(g) - goal).norm(), &|i| free[i], |_, _| {

@@ -77,7 +77,7 @@ pub fn frame(
         }
     }
     let obstacle = paint(Color::from_rgba8(90, 90, 90, 255));
-    for o in &world.map.obstacles {
+    for o in world.map.obstacles() {
         let path = match (o.shape(), o.shape().polygon_vertices()) {
             (Shape::Circle { center, radius }, _) => {
                 let c = px(center[0], center[1]);

@@ -131,7 +131,7 @@ impl Scene {
     #[getter]
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let l = PyList::empty(py);
-        for o in &self.inner.map.obstacles {
+        for o in self.inner.map.obstacles() {
             let d = shape_dict(py, o.shape())?;
             if let Some(n) = &o.name {
                 d.set_item("name", n)?;
@@ -209,7 +209,7 @@ impl Scene {
             "Scene({:?}, {} agents, {} obstacles)",
             self.inner.name,
             self.inner.agents.len(),
-            self.inner.map.obstacles.len()
+            self.inner.map.obstacles().len()
         )
     }
 }

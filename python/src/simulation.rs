@@ -284,7 +284,7 @@ impl Simulation {
         let layout = ipgsim::learn::ObservationLayout::new(
             &config,
             w.agents.len() - 1,
-            w.map.obstacles.len(),
+            w.map.obstacles().len(),
         );
         let others = sim
             .observed_agents(id)

@@ -389,7 +389,9 @@ fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option
             };
             for &j in &touched {
                 on_map[j] = true;
-                map.obstacles.extend(discs[j].clone());
+                if let Some(d) = &discs[j] {
+                    map.add_obstacle(d.clone());
+                }
             }
             let Some(way) = route_keeping(&map, start, goal, r) else {
                 return Some((k, first));

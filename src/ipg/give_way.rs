@@ -133,7 +133,9 @@ impl GiveWay {
                     center: [at.x, at.y],
                     radius,
                 };
-                parked.obstacles.extend(Obstacle::new(None, disc).ok());
+                if let Ok(o) = Obstacle::new(None, disc) {
+                    parked.add_obstacle(o);
+                }
             }
             let way_out = CostToGo::build(&parked, me.goal, me.r);
             // Off every other's route by `clearance` where there is room (the others'

@@ -128,7 +128,7 @@ impl IpgPlanner {
         let clearance = self.radius + cfg.obstacle_margin;
         let mut obstacles: Vec<ObstacleTerm> = obs
             .map
-            .obstacles
+            .obstacles()
             .iter()
             .map(|o| ObstacleTerm {
                 shape: ObstacleShape::from_shape(o.shape()),

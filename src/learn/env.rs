@@ -147,7 +147,7 @@ impl NavigationEnv {
         env.layout = ObservationLayout::new(
             &env.config.observation,
             first.scene.agents.len() - 1,
-            first.scene.map.obstacles.len(),
+            first.scene.map.obstacles().len(),
         );
         Ok(env)
     }

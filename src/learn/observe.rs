@@ -190,7 +190,7 @@ pub fn encode(o: &Observed<'_>, layout: &ObservationLayout, frame: Frame, out: &
     if layout.boundary {
         put_box(&o.map.boundary);
     }
-    for ob in o.map.obstacles.iter().take(layout.obstacles) {
+    for ob in o.map.obstacles().iter().take(layout.obstacles) {
         let b = ob.shape().bounding_box();
         // The paper's order: right edge, left edge, top edge, bottom edge.
         for v in [

@@ -17,7 +17,7 @@ fn config(scene: &str, others: &[&str]) -> EnvConfig {
 fn layout_has_the_papers_parts() {
     let env = NavigationEnv::new(config("t_intersection", &["blind", "blind"])).unwrap();
     let l = env.layout();
-    let obstacles = env.base_scene().map.obstacles.len();
+    let obstacles = env.base_scene().map.obstacles().len();
     assert_eq!(l.agents, 2);
     assert_eq!(l.dim(), 7 + 2 * 13 + 2 + 4 + 4 * obstacles);
     let names: Vec<_> = l.parts().iter().map(|p| p.name).collect();

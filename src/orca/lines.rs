@@ -117,7 +117,7 @@ impl Obstacles {
     /// discs, and a finite boundary as a clockwise polygon that keeps agents inside.
     pub fn from_map(map: &Map) -> Self {
         let mut o = Self::default();
-        for ob in &map.obstacles {
+        for ob in map.obstacles() {
             match ob.shape() {
                 crate::geometry::Shape::Circle { center, radius } => {
                     o.discs.push((Vec2::new(center[0], center[1]), *radius));

@@ -258,7 +258,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
             escape_markup(name)
         );
     }
-    for o in &scene.map.obstacles {
+    for o in scene.map.obstacles() {
         match o.shape() {
             Shape::Circle { center, radius } => {
                 let _ = writeln!(

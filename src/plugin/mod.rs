@@ -297,7 +297,7 @@ impl Planner for PluginPlanner {
             }
         }));
         self.obstacles.clear();
-        for o in &obs.map.obstacles {
+        for o in obs.map.obstacles() {
             let q = o.closest_point(p);
             self.obstacles.push(sdk::ObstaclePoint {
                 x: q.x,

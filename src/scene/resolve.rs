@@ -590,7 +590,7 @@ impl Resolver<'_> {
                 ),
             ));
         }
-        for (k, o) in map.obstacles.iter().enumerate() {
+        for (k, o) in map.obstacles().iter().enumerate() {
             let d = o.signed_distance(q);
             if d < radius {
                 let label = o

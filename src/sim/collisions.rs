@@ -227,15 +227,16 @@ impl ContactCheck<'_> {
         }
         // Several obstacles may be touched; record each.
         if d_obs < ri - CONTACT_TOLERANCE {
-            for (k, o) in w.map.obstacles.iter().enumerate() {
-                if Some(k) == which || o.signed_distance(pi) < ri - CONTACT_TOLERANCE {
+            let obstacles = w.map.obstacles();
+            w.map.obstacles_near(pi, ri, |k| {
+                if Some(k) == which || obstacles[k].signed_distance(pi) < ri - CONTACT_TOLERANCE {
                     found.push(FoundContact {
                         agent: i,
                         contact: Contact::Obstacle(k),
                         position: pi,
                     });
                 }
-            }
+            });
         }
         if d_wall < ri - CONTACT_TOLERANCE {
             found.push(FoundContact {

@@ -128,7 +128,7 @@ impl<'w> Viewer<'w> {
             } else {
                 Vec2::zeros()
             },
-            check_sight: per.line_of_sight && !w.map.obstacles.is_empty(),
+            check_sight: per.line_of_sight && !w.map.obstacles().is_empty(),
             behind_sq: per.behind_radius * per.behind_radius,
         }
     }

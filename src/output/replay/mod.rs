@@ -213,7 +213,7 @@ impl Replay {
             .collect();
         let obstacles = scene
             .map
-            .obstacles
+            .obstacles()
             .iter()
             .map(|o| ReplayObstacle {
                 name: o.name.clone(),
