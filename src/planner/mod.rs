@@ -6,9 +6,11 @@
 //! scenes then use `planner: {type: my_type, ...}` exactly like a built-in.
 
 mod blind;
+mod deadline;
 mod external;
 
 pub use blind::{Blind, BlindConfig};
+pub use deadline::Deadline;
 pub use external::{External, ExternalConfig, WhenUnset};
 
 use crate::agent::{AgentId, Goal, Perception};
@@ -284,6 +286,16 @@ pub fn linked_strategies() -> &'static [&'static str] {
         }
         out
     })
+}
+
+/// The message of a planner's panic (`catch_unwind`'s payload), as its planner error says.
+pub(crate) fn panic_text(panic: &Box<dyn std::any::Any + Send>) -> String {
+    let text = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic payload".into());
+    format!("planner panicked: {text}")
 }
 
 #[cfg(test)]

@@ -47,6 +47,10 @@ pub struct SceneFile {
     /// What a planner failure does. Default `brake`.
     #[serde(default)]
     pub on_planner_error: OnPlannerError,
+    /// Wall-clock budget of one plan (s); a plan not back in time is a planner error.
+    /// Default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_timeout: Option<f64>,
     /// Default senses of every agent (profiles and agents may change single fields).
     #[serde(default)]
     pub perception: Perception,

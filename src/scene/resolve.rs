@@ -31,6 +31,10 @@ pub const MIN_DT: f64 = 1e-6;
 pub const MAX_DT: f64 = 10.0;
 /// See [`MIN_DT`] (m).
 pub const MAX_COORD: f64 = 1e7;
+/// Bounds of `plan_timeout` (s): a millisecond to a day.
+pub const MIN_PLAN_TIMEOUT: f64 = 1e-3;
+/// See [`MIN_PLAN_TIMEOUT`].
+pub const MAX_PLAN_TIMEOUT: f64 = 86_400.0;
 
 /// Checks a scene's or an agent's name, which become folder names, CSV cells and labels:
 /// not empty or blank, no surrounding white space, no control or invisible format
@@ -135,6 +139,7 @@ impl Resolver<'_> {
                 on_collision: file.on_collision,
                 on_goal: file.on_goal,
                 on_planner_error: file.on_planner_error,
+                plan_timeout: file.plan_timeout,
             },
             seed: file.seed,
             map,
@@ -169,6 +174,17 @@ impl Resolver<'_> {
         }
         if file.max_steps == 0 {
             return Err(self.err("max_steps", "must be at least 1"));
+        }
+        if let Some(t) = file.plan_timeout
+            && !(MIN_PLAN_TIMEOUT..=MAX_PLAN_TIMEOUT).contains(&t)
+        {
+            return Err(self.err(
+                "plan_timeout",
+                format!(
+                    "must be in [{MIN_PLAN_TIMEOUT}, {MAX_PLAN_TIMEOUT}] s (got {})",
+                    number(t)
+                ),
+            ));
         }
         let b = file.boundary;
         for (k, v) in [b.min[0], b.min[1], b.max[0], b.max[1]]

@@ -80,7 +80,7 @@ pub(super) fn decide_and_move(
                     map: &world.map,
                 };
                 let decision = catch_unwind(AssertUnwindSafe(|| planner.plan(&obs)))
-                    .unwrap_or_else(|panic| Err(PlannerError(panic_message(&panic))));
+                    .unwrap_or_else(|panic| Err(PlannerError(crate::planner::panic_text(&panic))));
                 let moved = decision.and_then(|plan| {
                     let after = spec
                         .dynamics
@@ -148,14 +148,4 @@ pub(super) fn record_planner_errors(
             message: Some(e.0),
         });
     }
-}
-
-/// What a planner's panic said, as a planner error message.
-fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
-    let text = panic
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic payload".into());
-    format!("planner panicked: {text}")
 }

@@ -28,7 +28,7 @@ use std::sync::Arc;
 use crate::agent::{AgentId, AgentSpec};
 use crate::dynamics::{Control, State};
 use crate::map::Map;
-use crate::planner::{ObservedAgent, Plan, Planner};
+use crate::planner::{Deadline, ObservedAgent, Plan, Planner};
 
 use collisions::Contact;
 use scratch::StepScratch;
@@ -55,6 +55,9 @@ pub enum SimError {
         /// How many planners.
         planners: usize,
     },
+    /// With `plan_timeout`, a planner's thread could not be started.
+    #[error("{0}")]
+    Threads(String),
 }
 
 /// A world plus its planners and the stepping pipeline.
@@ -89,6 +92,20 @@ impl Simulation {
             });
         }
         let n = agents.len();
+        let planners = match settings.plan_timeout {
+            Some(budget) => planners
+                .into_iter()
+                .map(|mut p| -> Result<Box<dyn Planner>, SimError> {
+                    if p.as_external().is_some() {
+                        return Ok(p); // driven from outside: nothing to wait for
+                    }
+                    let guarded = Deadline::new(p, budget, map.clone())
+                        .map_err(|e| SimError::Threads(e.0))?;
+                    Ok(Box::new(guarded))
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+            None => planners,
+        };
         let mut sim = Self {
             settings,
             world: World {

@@ -56,6 +56,10 @@ pub struct SimSettings {
     pub on_goal: OnGoal,
     /// What a planner failure does. Default [`OnPlannerError::Brake`].
     pub on_planner_error: OnPlannerError,
+    /// Wall-clock budget of one plan (s): each planner then runs on a thread of its own,
+    /// and a plan not back in time is a planner error (see [`crate::planner::Deadline`]).
+    /// Default `None`: no budget (and no extra threads).
+    pub plan_timeout: Option<f64>,
 }
 
 impl Default for SimSettings {
@@ -66,6 +70,7 @@ impl Default for SimSettings {
             on_collision: OnCollision::Stop,
             on_goal: OnGoal::Stay,
             on_planner_error: OnPlannerError::Brake,
+            plan_timeout: None,
         }
     }
 }

@@ -522,7 +522,7 @@ fn faulty_run(mode: &str, extra: &str) -> ipgsim::Simulation {
     let yaml = common::open_scene(
         extra,
         &format!(
-            "  - {{name: f, planner: {{type: faulty, mode: {mode}, fail_at: 5}}, start: {{position: [-5, 0]}}, goal: {{position: [5, 0]}}}}\n  - {{name: b, profile: blind, start: {{position: [-5, 3]}}, goal: {{position: [5, 3]}}}}\n"
+            "  - {{name: f, planner: {{type: faulty, mode: {mode}, fail_at: 5, sleep_s: 3600}}, start: {{position: [-5, 0]}}, goal: {{position: [5, 0]}}}}\n  - {{name: b, profile: blind, start: {{position: [-5, 3]}}, goal: {{position: [5, 3]}}}}\n"
         ),
     );
     let scene = scene(&yaml).unwrap();
@@ -704,4 +704,48 @@ fn run_and_validate_take_plugins_from_the_flag_and_the_environment() {
             && err.contains("unknown planner type `social_force`"),
         "{err}"
     );
+}
+
+#[test]
+fn a_plan_past_plan_timeout_brakes_the_agent_and_the_episode_goes_on() {
+    // From step 5 on the plugin sleeps for an hour in every plan; with a 50 ms budget the
+    // agent brakes at each step instead (the first plan runs out of time, the later steps
+    // find it still running), and the others go on.
+    let started = std::time::Instant::now();
+    let sim = faulty_run("sleep", "plan_timeout: 0.05");
+    assert!(started.elapsed().as_secs() < 600, "the episode ended");
+    let errs = planner_errors(&sim);
+    assert!(
+        errs[0].0 == 6 && errs[0].1.contains("no plan within plan_timeout (0.05 s)"),
+        "{errs:?}"
+    );
+    assert!(
+        errs[1]
+            .1
+            .contains("still planning step 5, past plan_timeout"),
+        "{errs:?}"
+    );
+    assert_eq!(errs.len(), 300 - 5, "one error per step from step 5 on");
+    assert_eq!(sim.outcome(AgentId(1)), Outcome::Reached);
+    assert_eq!(sim.world().states[0].v, 0.0);
+    // Within the budget nothing changes: the same run as without one, bit for bit.
+    let guarded = faulty_run("none", "plan_timeout: 5");
+    let plain = faulty_run("none", "");
+    assert_eq!(guarded.world().states, plain.world().states);
+    assert!(planner_errors(&guarded).is_empty());
+}
+
+#[test]
+fn plan_timeout_is_validated() {
+    for bad in ["0", "-1", "1e9"] {
+        let yaml = common::open_scene(
+            &format!("plan_timeout: {bad}"),
+            "  - {profile: blind, start: {position: [0, 0]}, goal: {position: [1, 0]}}\n",
+        );
+        let e = scene(&yaml).unwrap_err().to_string();
+        assert!(
+            e.contains("plan_timeout: must be in [0.001, 86400] s"),
+            "{bad}: {e}"
+        );
+    }
 }
