@@ -1,5 +1,7 @@
 //! World-step throughput: blind crowds crossing a square (planning, perception,
-//! collision checks). `cargo bench --bench step` prints median ms per step.
+//! collision checks). `cargo bench --bench step [-- N...]` prints median ms per step for
+//! crowds of N (default 100, 1000, 5000), the time to read the scene, and the process's
+//! peak memory.
 
 use std::time::Instant;
 
@@ -42,12 +44,33 @@ fn median_step_ms(scene: &Scene, threads: usize, steps: usize) -> f64 {
 }
 
 fn main() {
-    println!("{:>7} {:>8} {:>14}", "agents", "threads", "median_ms/step");
-    for n in [100, 1000, 5000] {
+    let sizes: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if sizes.is_empty() {
+        vec![100, 1000, 5000]
+    } else {
+        sizes
+    };
+    println!(
+        "{:>7} {:>8} {:>14} {:>10}",
+        "agents", "threads", "median_ms/step", "read_s"
+    );
+    for n in sizes {
+        let t = Instant::now();
         let scene = crowd(n);
+        let read = t.elapsed().as_secs_f64();
+        // Fewer steps for big crowds: the median settles within a few.
+        let steps = if n > 20_000 { 10 } else { 50 };
         for threads in [1, 2] {
-            let ms = median_step_ms(&scene, threads, 50);
-            println!("{n:>7} {threads:>8} {ms:>14.3}");
+            let ms = median_step_ms(&scene, threads, steps);
+            println!("{n:>7} {threads:>8} {ms:>14.3} {read:>10.2}");
         }
+    }
+    if let Ok(status) = std::fs::read_to_string("/proc/self/status")
+        && let Some(line) = status.lines().find(|l| l.starts_with("VmHWM"))
+    {
+        println!("peak memory ({line})");
     }
 }

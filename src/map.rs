@@ -90,6 +90,13 @@ impl Map {
     pub fn add_obstacle(&mut self, o: Obstacle) {
         self.boxes.push(padded(o.shape().bounding_box()));
         self.obstacles.push(o);
+        // Re-index once the obstacles scanned one by one are many (and as many as half
+        // the indexed ones): each obstacle is indexed O(log n) times over all additions.
+        let tail = self.obstacles.len() - self.indexed;
+        if tail >= INDEX_FROM && tail * 2 >= self.indexed {
+            self.index = Some(BoxIndex::new(&self.boxes));
+            self.indexed = self.obstacles.len();
+        }
     }
 
     /// Calls `f` with the index of every obstacle whose bounding box overlaps `query`,
@@ -151,6 +158,15 @@ impl Map {
     /// (every one that does, and maybe others), in no particular order.
     pub fn obstacles_near(&self, p: Vec2, r: f64, mut f: impl FnMut(usize)) {
         self.near(&square(p, p, r.max(0.0)), |i| {
+            f(i);
+            true
+        });
+    }
+
+    /// Calls `f` with the index of every obstacle that may lie within `r` (m) of the
+    /// segment `a`-`b` (every one that does, and maybe others), in no particular order.
+    pub fn obstacles_near_segment(&self, a: Vec2, b: Vec2, r: f64, mut f: impl FnMut(usize)) {
+        self.near_segment(a, b, r.max(0.0), |i| {
             f(i);
             true
         });

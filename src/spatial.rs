@@ -5,6 +5,9 @@
 
 use crate::geometry::Vec2;
 
+mod buckets;
+pub use buckets::Buckets;
+
 /// Points bucketed into cells: columns of width `column_width` (m), each sorted into rows
 /// of height `cell` (m), so that a query reads its columns' starts from a table and its
 /// rows' bounds from a second one (or, when the points spread over too many cells for

@@ -9,13 +9,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{Aabb, Shape, Vec2};
-use crate::map::Obstacle;
+use crate::map::{Map, Obstacle};
 use crate::planner::PlannerConfig;
 use crate::route::{plan_route, route_keeping};
 use crate::scene::{
     AgentEntry, GoalEntry, LimitsPatch, Profile, Scene, SceneError, SceneFile, StartEntry,
 };
 use crate::sim::OnGoal;
+use crate::spatial::Buckets;
 
 /// Clearance kept from walls and obstacles by sampled starts and goals (m).
 pub const WALL_MARGIN: f64 = 0.05;
@@ -252,7 +253,9 @@ fn configuration(
     // Start zones go round a shuffled list of the zones, so agents come from as many
     // sides as possible (two agents in a hallway always meet head-on).
     let mut order: Vec<usize> = Vec::new();
-    let mut placed: Vec<(Vec2, f64)> = Vec::new();
+    // Bodies placed so far (starts and goals), by position; the largest radius among
+    // them bounds how far a clash can reach.
+    let mut placed: Placed = (Buckets::new(1.0), 0.0);
     let mut agents = Vec::with_capacity(n);
     let mut radii = Vec::with_capacity(n);
     for k in 0..n {
@@ -321,11 +324,12 @@ fn configuration(
         let Some(start) = place(scene, rng, zones[zs], r, &placed) else {
             return Err((k, "start", zones[zs].0.clone(), r));
         };
-        placed.push((start, r));
+        placed.0.insert(start, r);
+        placed.1 = placed.1.max(r);
         let Some(goal) = place(scene, rng, zones[zg], r, &placed) else {
             return Err((k, "goal", zones[zg].0.clone(), r));
         };
-        placed.push((goal, r));
+        placed.0.insert(goal, r);
         e.start = StartEntry {
             position: [start.x, start.y],
             heading: None,
@@ -367,6 +371,12 @@ fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option
             Obstacle::new(None, shape).ok()
         })
         .collect();
+    // The goal discs indexed, to find those near a route without testing them all.
+    let goal_map = Map::new(
+        scene.map.boundary,
+        discs.iter().flatten().cloned().collect(),
+    );
+    let disc_of: Vec<usize> = (0..agents.len()).filter(|&j| discs[j].is_some()).collect();
     for (k, e) in agents.iter().enumerate() {
         let (start, goal, r) = (point(e.start.position), point(e.goal.position), radii[k]);
         let mut route = vec![start];
@@ -375,15 +385,19 @@ fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option
         let mut on_map = vec![false; agents.len()];
         on_map[k] = true;
         loop {
-            // Goals the route touches that are not yet on the map.
-            let touched: Vec<usize> = (0..agents.len())
-                .filter(|&j| !on_map[j])
-                .filter(|&j| {
-                    discs[j].as_ref().is_some_and(|d| {
+            // Goals the route touches that are not yet on the map, in agent order.
+            let mut touched: Vec<usize> = Vec::new();
+            for w in route.windows(2) {
+                goal_map.obstacles_near_segment(w[0], w[1], r, |i| touched.push(disc_of[i]));
+            }
+            touched.sort_unstable();
+            touched.dedup();
+            touched.retain(|&j| {
+                !on_map[j]
+                    && discs[j].as_ref().is_some_and(|d| {
                         route.windows(2).any(|w| d.segment_distance(w[0], w[1]) < r)
                     })
-                })
-                .collect();
+            });
             let Some(&first) = touched.first() else {
                 break;
             };
@@ -403,6 +417,9 @@ fn parked_blocker(scene: &Scene, agents: &[AgentEntry], radii: &[f64]) -> Option
     None
 }
 
+/// Bodies placed so far (position, radius) and their largest radius (m).
+type Placed = (Buckets<f64>, f64);
+
 /// A uniform point in `zone` where a body of radius `r` clears walls, obstacles and the
 /// bodies already placed.
 fn place(
@@ -410,7 +427,7 @@ fn place(
     rng: &mut ChaCha8Rng,
     zone: (&String, &Aabb),
     r: f64,
-    placed: &[(Vec2, f64)],
+    placed: &Placed,
 ) -> Option<Vec2> {
     let z = zone.1;
     for _ in 0..MAX_TRIES {
@@ -420,9 +437,13 @@ fn place(
         );
         let clear = scene.map.boundary_clearance(p) >= r + WALL_MARGIN
             && scene.map.obstacle_distance(p).0 >= r + WALL_MARGIN
-            && placed
-                .iter()
-                .all(|(q, rq)| (p - q).norm() >= r + rq + AGENT_GAP);
+            && {
+                let mut apart = true;
+                placed.0.near(p, r + placed.1 + AGENT_GAP, |q, rq| {
+                    apart = apart && (p - q).norm() >= r + rq + AGENT_GAP;
+                });
+                apart
+            };
         if clear {
             return Some(p);
         }

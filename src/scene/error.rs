@@ -55,12 +55,19 @@ impl SceneError {
         let mut first = it.next()?;
         let mut more = std::mem::take(&mut first.more).into_vec();
         // The same mistake met twice (one profile used by two agents) is reported once.
+        let key = |k: &SceneError| {
+            (
+                k.file.clone(),
+                k.line,
+                k.column,
+                k.path.clone(),
+                k.message.clone(),
+            )
+        };
+        let mut seen: std::collections::HashSet<_> =
+            std::iter::once(&first).chain(&more).map(key).collect();
         for e in it {
-            let known = |k: &SceneError| {
-                (&k.file, k.line, k.column, &k.path, &k.message)
-                    == (&e.file, e.line, e.column, &e.path, &e.message)
-            };
-            if !known(&first) && !more.iter().any(known) {
+            if seen.insert(key(&e)) {
                 more.push(e);
             }
         }

@@ -126,14 +126,20 @@ impl Scene {
 
     /// A concrete variant of this scene (e.g. sampled from its zones), checked like a file
     /// of the same origin and folder, with the planner types this scene was read with
-    /// (its plugins are not loaded again).
+    /// (its plugins are not loaded again). Resolved from the value itself, without a YAML
+    /// round trip (which gives the same scene: numbers are written exactly), so a sampled
+    /// crowd of 100,000 costs no text; its errors name the field but no line.
     pub fn variant(&self, file: &SceneFile, origin: &str) -> Result<Scene, SceneError> {
-        parse_and_resolve(
-            &file.to_yaml()?,
-            origin,
-            self.dir.as_deref(),
-            &self.registry,
-        )
+        let spans = SpanTree::empty();
+        self.registry.scope(|| {
+            Resolver {
+                origin,
+                spans: &spans,
+                dir: self.dir.as_deref(),
+                profiles: BTreeMap::new(),
+            }
+            .resolve(file.clone(), &self.registry)
+        })
     }
 
     /// Parses scene YAML. `origin` names it in errors; profiles are looked up relative to

@@ -13,7 +13,9 @@ use crate::dynamics::{Dynamics, Limits, State};
 use crate::geometry::{Shape, Vec2};
 use crate::map::{Map, Obstacle};
 use crate::registry::Registry;
-use crate::sim::{CONTACT_TOLERANCE, OnCollision, OnGoal, SimSettings};
+use crate::sim::SimSettings;
+
+mod agents;
 
 pub(super) struct Resolver<'a> {
     pub(super) origin: &'a str,
@@ -268,92 +270,6 @@ impl Resolver<'_> {
             return Err(e);
         }
         Ok(Arc::new(Map::new(b, obstacles)))
-    }
-
-    /// Every agent, each checked on its own and against those before it (names, starts,
-    /// goals); the unusable ones are left out and their errors added to `errors`.
-    fn agents(
-        &mut self,
-        file: &SceneFile,
-        map: &Map,
-        errors: &mut Vec<SceneError>,
-    ) -> Vec<SceneAgent> {
-        if file.agents.is_empty() {
-            errors.push(self.err("agents", "a scene needs at least one agent"));
-        }
-        let mut agents: Vec<SceneAgent> = Vec::new();
-        for (i, entry) in file.agents.iter().enumerate() {
-            let a = match self.agent(i, entry, file, map) {
-                Ok(a) => a,
-                Err(e) => {
-                    errors.push(e);
-                    continue;
-                }
-            };
-            if let Err(why) = plain_name(&a.spec.name) {
-                errors.push(self.err(format!("agents[{i}].name"), why));
-                continue;
-            }
-            if let Some(prev) = agents.iter().find(|p| p.spec.name == a.spec.name) {
-                errors.push(self.err(
-                    format!("agents[{i}].name"),
-                    format!(
-                        "name `{}` is already used by agent {}",
-                        a.spec.name, prev.spec.id
-                    ),
-                ));
-            }
-            for prev in &agents {
-                let d = (prev.start.position() - a.start.position()).norm();
-                // Touching is not overlapping, as in the simulation's contact test.
-                let overlap = prev.spec.radius + a.spec.radius - d > CONTACT_TOLERANCE;
-                if overlap && file.on_collision == OnCollision::Continue {
-                    // A recorded crowd state: contacts are let pass, so the run can start.
-                    tracing::warn!(
-                        "{}: agents[{i}] starts overlapping agent {} `{}` ({d:.3} m apart); \
-                         allowed under on_collision: continue",
-                        self.origin,
-                        prev.spec.id,
-                        prev.spec.name
-                    );
-                } else if overlap {
-                    errors.push(self.err(
-                        format!("agents[{i}].start.position"),
-                        format!(
-                            "start overlaps agent {} `{}` (centres {d:.3} m apart, radii sum {:.3} m); \
-                             a recorded state with overlaps can start under `on_collision: continue`",
-                            prev.spec.id,
-                            prev.spec.name,
-                            prev.spec.radius + a.spec.radius
-                        ),
-                    ));
-                }
-                // Agents that stay at their goals must fit there together (somewhere within
-                // both tolerances the bodies are apart), unless contacts are let pass.
-                let g = (prev.spec.goal.position() - a.spec.goal.position()).norm();
-                let room = g + prev.spec.goal.tolerance + a.spec.goal.tolerance;
-                if file.on_goal == OnGoal::Stay
-                    && file.on_collision != OnCollision::Continue
-                    && room < prev.spec.radius + a.spec.radius
-                {
-                    errors.push(self.err(
-                        format!("agents[{i}].goal.position"),
-                        format!(
-                            "goal is {g:.3} m from the goal of agent {} `{}`; with both \
-                             tolerances the bodies cannot be {:.3} m apart there: they would \
-                             collide on arrival (move a goal, use `on_goal: remove` to take \
-                             agents out at their goals, or `on_collision: continue`)",
-                            prev.spec.id,
-                            prev.spec.name,
-                            prev.spec.radius + a.spec.radius
-                        ),
-                    ));
-                    break;
-                }
-            }
-            agents.push(a);
-        }
-        agents
     }
 
     /// Builds every planner once to check its parameters; an error in a planner that came

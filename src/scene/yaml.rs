@@ -30,14 +30,31 @@ pub fn to_string<T: serde::Serialize>(value: &T) -> Result<String, String> {
     serde_saphyr::to_string(value).map_err(|e| e.to_string())
 }
 
+/// The reader's safety limits for a document of `bytes`: the crate's defaults (250,000
+/// nodes, a million events, 64 MiB of scalars), raised in proportion to the document's
+/// size, so that a crowd of 100,000 agents reads while an alias bomb, which expands far
+/// beyond its own size, is still refused.
+fn options(bytes: usize) -> serde_saphyr::Options {
+    let mut budget = serde_saphyr::budget::Budget::default();
+    // Every node takes at least one byte of the text (plus a separator), and each
+    // node at most a start and an end event; scalars are no longer than the text.
+    budget.max_nodes = budget.max_nodes.max(bytes);
+    budget.max_events = budget.max_events.max(2 * bytes);
+    budget.max_total_scalar_bytes = budget.max_total_scalar_bytes.max(bytes);
+    let mut options = serde_saphyr::Options::default();
+    options.budget = Some(budget);
+    options
+}
+
 fn deserialize<T: DeserializeOwned>(file: &str, text: &str) -> Result<T, SceneError> {
     let mut path = String::new();
-    let result = serde_saphyr::with_deserializer_from_str(text, |de| {
-        serde_path_to_error::deserialize(de).map_err(|e| {
-            path = e.path().to_string();
-            e.into_inner()
-        })
-    });
+    let result =
+        serde_saphyr::with_deserializer_from_str_with_options(text, options(text.len()), |de| {
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                path = e.path().to_string();
+                e.into_inner()
+            })
+        });
     result.map_err(|e| {
         let at = e.location().map(|l| (l.line(), l.column()));
         let path = clean_path(&path);
@@ -86,6 +103,20 @@ fn describe(path: &str, raw: &str) -> String {
         return format!(
             "unknown planner type `{given}`; known types: {}",
             known.join(", ")
+        );
+    }
+    if let Some(breach) = msg.strip_prefix("budget breached: ") {
+        // e.g. `Nodes { nodes: 250001 }`: the kind of limit and the count reached.
+        let kind = breach
+            .split([' ', '{'])
+            .next()
+            .unwrap_or(breach)
+            .to_lowercase();
+        let count: String = breach.chars().filter(char::is_ascii_digit).collect();
+        return format!(
+            "the document is larger than the YAML reader's safety limits allow ({count} {kind}); \
+             the limits grow with the file's size, so this comes from aliases (`*name`) \
+             that expand to far more than the file itself holds: write the values out"
         );
     }
     if let Some(rest) = msg.strip_prefix("duplicate mapping key: ") {

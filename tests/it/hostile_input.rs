@@ -203,3 +203,82 @@ fn a_truncated_library_given_as_a_plugin_is_refused_not_mapped() {
         "{err}"
     );
 }
+
+/// A crowd of `n` blind agents on a 1 m grid, each bound for the mirror point.
+fn crowd_yaml(n: usize) -> String {
+    let side = (n as f64).sqrt().ceil() as usize;
+    let half = side as f64 / 2.0 + 5.0;
+    let mut yaml = format!(
+        "name: crowd\nmax_steps: 3\non_collision: continue\nboundary: {{min: [-{half}, -{half}], max: [{half}, {half}]}}\nagents:\n"
+    );
+    for k in 0..n {
+        let (x, y) = (
+            (k % side) as f64 - side as f64 / 2.0,
+            (k / side) as f64 - side as f64 / 2.0,
+        );
+        yaml.push_str(&format!(
+            "  - {{profile: blind, start: {{position: [{x}, {y}]}}, goal: {{position: [{}, {}]}}}}\n",
+            -x, -y
+        ));
+    }
+    yaml
+}
+
+#[test]
+fn a_crowd_beyond_the_yaml_readers_default_limits_loads_and_steps() {
+    // 20,000 agents are 260,000 YAML nodes, past the reader's default budget of 250,000.
+    let scene = common::scene(&crowd_yaml(20_000)).expect("a crowd of 20,000 loads");
+    assert_eq!(scene.agents.len(), 20_000);
+    let mut sim = scene.simulation().unwrap();
+    sim.step();
+    assert_eq!(sim.world().step, 1);
+}
+
+#[test]
+fn an_alias_bomb_is_still_refused_in_plain_words() {
+    // Ten times ten times ... aliases: a 300-byte file that expands to 10^9 nodes.
+    let mut yaml = String::from("name: bomb\na: &a [x, x, x, x, x, x, x, x, x, x]\n");
+    for (prev, this) in ["a", "b", "c", "d", "e", "f", "g", "h"]
+        .iter()
+        .zip(["b", "c", "d", "e", "f", "g", "h", "i"])
+    {
+        yaml.push_str(&format!(
+            "{this}: &{this} [{}]\n",
+            vec![format!("*{prev}"); 10].join(", ")
+        ));
+    }
+    let e = common::scene(&yaml).unwrap_err().to_string();
+    assert!(
+        e.contains("larger than the YAML reader's safety limits allow"),
+        "{e}"
+    );
+    assert!(e.contains("aliases"), "{e}");
+}
+
+#[test]
+fn a_sampled_crowd_of_twenty_thousand_skips_the_yaml_round_trip_and_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let field = dir.path().join("field.yaml");
+    std::fs::write(
+        &field,
+        "name: field\nmax_steps: 3\non_goal: remove\nboundary: {min: [-400, -400], max: [400, 400]}\n\
+         zones:\n  west: {min: [-390, -390], max: [-10, 390]}\n  east: {min: [10, -390], max: [390, 390]}\n\
+         agents:\n  - {profile: blind, start: {position: [-100, 0]}, goal: {position: [100, 0]}}\n",
+    )
+    .unwrap();
+    let out = dir.path().join("s.yaml");
+    let o = ipgsim(&[
+        "sample",
+        field.to_str().unwrap(),
+        "--agents",
+        "20000",
+        "--mix",
+        "blind",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = ipgsim(&["validate", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("20000 agents"));
+}
