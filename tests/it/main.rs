@@ -27,6 +27,7 @@ mod replay_render;
 mod routes;
 mod rvo2_replay;
 mod sampled_goals_leave_a_way;
+mod scene_round_trip;
 mod scenes;
 mod stepping;
 mod validation;
