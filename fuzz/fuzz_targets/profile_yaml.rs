@@ -12,7 +12,8 @@ fn folder() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         let d = std::env::temp_dir().join(format!("ipgsim-fuzz-profile-{}", std::process::id()));
-        std::fs::create_dir_all(&d).expect("a temporary folder");
+        // Profiles are looked up in `agents/` beside the scene's folder.
+        std::fs::create_dir_all(d.join("agents")).expect("a temporary folder");
         d
     })
 }
@@ -23,7 +24,7 @@ agents:\n  - {profile: fuzzed, start: {position: [-2, 0]}, goal: {position: [2, 
 
 fuzz_target!(|data: &[u8]| {
     let dir = folder();
-    if std::fs::write(dir.join("fuzzed.yaml"), data).is_err() {
+    if std::fs::write(dir.join("agents").join("fuzzed.yaml"), data).is_err() {
         return;
     }
     if let Ok(scene) = ipgsim::Scene::from_yaml(SCENE, "fuzz.yaml", Some(dir))
