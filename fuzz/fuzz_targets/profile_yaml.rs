@@ -18,9 +18,11 @@ fn folder() -> &'static PathBuf {
     })
 }
 
-const SCENE: &str = "name: fuzz\nmax_steps: 3\nboundary: {min: [-5, -5], max: [5, 5]}\n\
-agents:\n  - {profile: fuzzed, start: {position: [-2, 0]}, goal: {position: [2, 0]}}\n\
-  - {profile: blind, start: {position: [2, 0.5]}, goal: {position: [-2, 0.5]}}\n";
+const SCENE: &str = concat!(
+    "name: fuzz\nmax_steps: 3\nboundary: {min: [-5, -5], max: [5, 5]}\nagents:\n",
+    "  - {profile: fuzzed, start: {position: [-2, 0]}, goal: {position: [2, 0]}}\n",
+    "  - {profile: blind, start: {position: [2, 0.5]}, goal: {position: [-2, 0.5]}}\n",
+);
 
 fuzz_target!(|data: &[u8]| {
     let dir = folder();
