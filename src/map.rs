@@ -102,55 +102,37 @@ impl Map {
     /// Calls `f` with the index of every obstacle whose bounding box overlaps `query`,
     /// and maybe of others (all of them on a map without an index), until `f` returns
     /// false.
-    fn near(&self, query: &Aabb, mut f: impl FnMut(usize) -> bool) {
-        match &self.index {
-            Some(index) => {
-                let mut go = true;
-                index.overlapping(query, |i| {
-                    go = f(i);
-                    go
-                });
-                if go {
-                    for i in self.indexed..self.obstacles.len() {
-                        if !f(i) {
-                            return;
-                        }
-                    }
-                }
-            }
-            None => {
-                for i in 0..self.obstacles.len() {
-                    if !f(i) {
-                        return;
-                    }
-                }
-            }
-        }
+    fn near(&self, query: &Aabb, f: impl FnMut(usize) -> bool) {
+        self.indexed_then_rest(|index, g| index.overlapping(query, g), f);
     }
 
     /// [`Map::near`] for the obstacles within `r` of the segment `a`-`b`: the tree is
     /// searched along the segment, not over its bounding box (which for a long diagonal
     /// holds the whole map).
-    fn near_segment(&self, a: Vec2, b: Vec2, r: f64, mut f: impl FnMut(usize) -> bool) {
-        match &self.index {
-            Some(index) => {
-                let mut go = true;
-                index.visit(
-                    |bx| segment_meets_box(a, b, bx, r),
-                    |i| {
-                        go = f(i);
-                        go
-                    },
-                );
-                if go {
-                    for i in self.indexed..self.obstacles.len() {
-                        if !f(i) {
-                            return;
-                        }
-                    }
-                }
-            }
-            None => self.near(&square(a, b, r), f),
+    fn near_segment(&self, a: Vec2, b: Vec2, r: f64, f: impl FnMut(usize) -> bool) {
+        self.indexed_then_rest(
+            |index, g| index.visit(|bx| segment_meets_box(a, b, bx, r), g),
+            f,
+        );
+    }
+
+    /// `query` over the index (when there is one), then every obstacle not in it, all
+    /// through `f` until it returns false.
+    fn indexed_then_rest(
+        &self,
+        query: impl FnOnce(&BoxIndex, &mut dyn FnMut(usize) -> bool),
+        mut f: impl FnMut(usize) -> bool,
+    ) {
+        let mut go = true;
+        if let Some(index) = &self.index {
+            query(index, &mut |i| {
+                go = f(i);
+                go
+            });
+        }
+        let mut rest = self.indexed..self.obstacles.len();
+        while go && let Some(i) = rest.next() {
+            go = f(i);
         }
     }
 

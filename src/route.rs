@@ -48,6 +48,22 @@ impl PartialOrd for Open {
     }
 }
 
+/// A value per grid cell, computed the first time a search asks for it.
+struct Memo<T>(Vec<std::cell::Cell<Option<T>>>);
+
+impl<T: Copy> Memo<T> {
+    fn new(cells: usize) -> Self {
+        Self(vec![std::cell::Cell::new(None); cells])
+    }
+    fn get(&self, i: usize, compute: impl FnOnce() -> T) -> T {
+        self.0[i].get().unwrap_or_else(|| {
+            let v = compute();
+            self.0[i].set(Some(v));
+            v
+        })
+    }
+}
+
 /// A uniform grid of square cells over a rectangle (cell indices row-major).
 #[derive(Debug, Clone)]
 struct Grid {
@@ -194,8 +210,7 @@ pub fn plan_route(
         let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
         let mut c = clearance;
         loop {
-            let r = grid_route(map, &domain, start, goal, c, cell);
-            if let Some(path) = r {
+            if let Some(path) = grid_route(map, &domain, start, goal, c, cell) {
                 return path;
             }
             if c <= min_clearance {
@@ -236,38 +251,27 @@ fn grid_route(
     let grid = Grid::new(*b, cell);
     let center = |i: usize| grid.center(i);
     let index = |p: Vec2| grid.index(p);
-    // Each cell's clearance capped at `c` (NaN: not yet known), found as the search
-    // reaches it: A* looks at a fraction of the grid, and clearances are the search's
-    // main cost. Capped, most cells need only "is anything within c" (no exact distance).
-    let capped: Vec<std::cell::Cell<f64>> = vec![std::cell::Cell::new(f64::NAN); grid.len()];
+    // Each cell's clearance capped at `c`, found as the search reaches it: A* looks at a
+    // fraction of the grid, and clearances are the search's main cost. Capped, most cells
+    // need only "is anything within c" (no exact distance).
+    let capped = Memo::new(grid.len());
     let cap = |i: usize| {
-        let known = capped[i].get();
-        if !known.is_nan() {
-            return known;
-        }
-        let p = center(i);
-        let v = if map.clear_of(p, c) {
-            c
-        } else {
-            clearance(map, p)
-        };
-        capped[i].set(v);
-        v
+        capped.get(i, || {
+            let p = center(i);
+            if map.clear_of(p, c) {
+                c
+            } else {
+                clearance(map, p)
+            }
+        })
     };
     let is_free = |i: usize| cap(i) >= c;
     // Cells whose centre keeps c plus half a diagonal: the segment between two such
     // neighbours keeps c (every point of it lies within half a diagonal of one end, and
     // clearance changes no faster than distance), so it needs no exact test.
     let margin = c + 0.5 * std::f64::consts::SQRT_2 * cell;
-    let wide_known: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
-    let wide = |i: usize| match wide_known[i].get() {
-        0 => {
-            let w = map.clear_of(center(i), margin);
-            wide_known[i].set(if w { 1 } else { 2 });
-            w
-        }
-        k => k == 1,
-    };
+    let wide_cells = Memo::new(grid.len());
+    let wide = |i: usize| wide_cells.get(i, || map.clear_of(center(i), margin));
     let coarse = cell > 0.5 * c;
     let (s, g) = (index(start), index(goal));
     if s == g {
@@ -364,16 +368,12 @@ pub fn nearest_spot(
     }
     let grid = Grid::whole_map(map);
     let s = grid.index(start);
-    // 0: not yet known, 1: passable, 2: not.
-    let known: Vec<std::cell::Cell<u8>> = vec![std::cell::Cell::new(0); grid.len()];
-    let passable = |i: usize| match known[i].get() {
-        0 => {
+    let known = Memo::new(grid.len());
+    let passable = |i: usize| {
+        known.get(i, || {
             let p = grid.center(i);
-            let ok = i == s || (map.clear_of(p, clearance) && !blocked(p));
-            known[i].set(if ok { 1 } else { 2 });
-            ok
-        }
-        k => k == 1,
+            i == s || (map.clear_of(p, clearance) && !blocked(p))
+        })
     };
     let mut found = None;
     grid.dijkstra(s, 0.0, &passable, |u, du| {

@@ -41,36 +41,37 @@ impl IpgPlanner {
                 }
             }
         }
+        // Agents known not to react drive as predicted in every initialisation; the warm
+        // start gets it first, as `quiet` below judges it.
         predicted(game, &mut warm);
-        let inits = vec![if have_warm {
-            ("warm", warm)
-        } else {
-            ("zero", predicted_or_zero(game, t_len))
-        }];
+        let mut inits = vec![(if have_warm { "warm" } else { "zero" }, warm)];
         let m = self.cfg.multiple_solutions;
         // Far from everyone along the warm-started plan, the game is not yet an
         // interaction: one solve from the previous plan is as good as many.
         if !m.enabled || (have_warm && (!explore || quiet(game, &inits[0].1, quiet_gap))) {
             return inits;
         }
-        self.explorations(game, limits, t_len, have_warm, inits)
+        self.explorations(game, limits, t_len, have_warm, &mut inits);
+        for (_, u) in &mut inits[1..] {
+            predicted(game, u);
+        }
+        inits
     }
 
-    /// The initialisations beyond the warm start, appended to `inits`; every one has the
-    /// predicted agents' inputs (see [`predicted`]).
+    /// The initialisations beyond the warm start, appended to `inits`.
     fn explorations(
         &mut self,
         game: &Game,
         limits: &Limits,
         t_len: usize,
         have_warm: bool,
-        mut inits: Vec<(&'static str, Vec<f64>)>,
-    ) -> Vec<(&'static str, Vec<f64>)> {
+        inits: &mut Vec<(&'static str, Vec<f64>)>,
+    ) {
         let n = game.n();
         let nu = 2 * n;
         let m = self.cfg.multiple_solutions;
         if have_warm {
-            inits.push(("zero", predicted_or_zero(game, t_len)));
+            inits.push(("zero", vec![0.0; t_len * nu]));
         }
         let biases = [
             ("accelerate", [m.bias[0], 0.0]),
@@ -91,7 +92,6 @@ impl IpgPlanner {
                     u[t * nu + 2 * i + 1] = bias[1] + nw.sample(&mut self.rng);
                 }
             }
-            predicted(game, &mut u);
             inits.push((name, u));
         }
         if m.single_agent {
@@ -100,11 +100,8 @@ impl IpgPlanner {
         // Only from (near) standstill, where iLQR cannot find a turn by itself; in motion
         // it would mostly add plans that count on others to clear the way.
         if m.goal_directed && game.agents[0].x0[3].abs() < 0.1 {
-            let mut u = goal_directed(game, limits, t_len);
-            predicted(game, &mut u);
-            inits.push(("goal_directed", u));
+            inits.push(("goal_directed", goal_directed(game, limits, t_len)));
         }
-        inits
     }
 
     /// Each agent's plan alone (goal, input, obstacles; nobody else), stacked.
@@ -117,7 +114,7 @@ impl IpgPlanner {
         let mut out = vec![0.0; t_len * 2 * n];
         for i in 0..n {
             if !game.agents[i].u_ref.is_empty() {
-                continue; // filled in by `predicted` below
+                continue; // driven as predicted (see `predicted`)
             }
             let solo = Game {
                 agents: vec![game.agents[i].clone()],
@@ -131,7 +128,6 @@ impl IpgPlanner {
                 out[t * 2 * n + 2 * i + 1] = ws.us[2 * t + 1];
             }
         }
-        predicted(game, &mut out);
         out
     }
 }
@@ -146,13 +142,6 @@ fn predicted(game: &Game, u: &mut [f64]) {
             u[t * nu + 2 * i + 1] = r[1];
         }
     }
-}
-
-/// Zeros, but the predicted agents' reference inputs.
-fn predicted_or_zero(game: &Game, t_len: usize) -> Vec<f64> {
-    let mut u = vec![0.0; t_len * 2 * game.n()];
-    predicted(game, &mut u);
-    u
 }
 
 /// Controls that turn the ego (agent 0) toward its goal and drive there, others idle.

@@ -130,15 +130,14 @@ impl Scene {
     /// round trip (which gives the same scene: numbers are written exactly), so a sampled
     /// crowd of 100,000 costs no text; its errors name the field but no line.
     pub fn variant(&self, file: &SceneFile, origin: &str) -> Result<Scene, SceneError> {
-        let spans = SpanTree::empty();
         self.registry.scope(|| {
-            Resolver {
+            resolve_file(
+                file.clone(),
+                &SpanTree::empty(),
                 origin,
-                spans: &spans,
-                dir: self.dir.as_deref(),
-                profiles: BTreeMap::new(),
-            }
-            .resolve(file.clone(), &self.registry)
+                self.dir.as_deref(),
+                &self.registry,
+            )
         })
     }
 
@@ -280,14 +279,26 @@ fn parse_and_resolve(
 ) -> Result<Scene, SceneError> {
     registry.scope(|| {
         let parsed = yaml::parse::<SceneFile>(origin, text)?;
-        Resolver {
-            origin,
-            spans: &parsed.spans,
-            dir,
-            profiles: BTreeMap::new(),
-        }
-        .resolve(parsed.value, registry)
+        resolve_file(parsed.value, &parsed.spans, origin, dir, registry)
     })
+}
+
+/// Checks and resolves `file`, read from `origin` (its errors located through `spans`),
+/// with profiles looked up from `dir`; inside `registry.scope`.
+fn resolve_file(
+    file: SceneFile,
+    spans: &SpanTree,
+    origin: &str,
+    dir: Option<&Path>,
+    registry: &Registry,
+) -> Result<Scene, SceneError> {
+    Resolver {
+        origin,
+        spans,
+        dir,
+        profiles: BTreeMap::new(),
+    }
+    .resolve(file, registry)
 }
 
 /// The seed of agent `id`'s randomness: a SplitMix64 mix of the scene seed and the id.

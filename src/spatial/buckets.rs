@@ -13,7 +13,6 @@ use crate::geometry::Vec2;
 pub struct Buckets<T> {
     cell: f64,
     cells: HashMap<(i64, i64), Vec<(Vec2, T)>>,
-    len: usize,
 }
 
 /// A query wider than this many cells a side reads every item instead.
@@ -25,7 +24,6 @@ impl<T: Copy> Buckets<T> {
         Self {
             cell: if cell >= 1e-6 { cell } else { 1e-6 },
             cells: HashMap::new(),
-            len: 0,
         }
     }
 
@@ -40,17 +38,6 @@ impl<T: Copy> Buckets<T> {
     pub fn insert(&mut self, p: Vec2, item: T) {
         let k = self.key(p.x, p.y);
         self.cells.entry(k).or_default().push((p, item));
-        self.len += 1;
-    }
-
-    /// How many items there are.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// True without items.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Calls `f` with every item of the cells a disc of radius `r` around `p` touches:
