@@ -1,14 +1,16 @@
 //! Route planning among many obstacles: a 120 m square field of small diamond polygons
 //! (0.8 m across, at random places) and a 5 m wall between the starts. Prints the median
 //! time of one `plan_route` (the blind agent's global route, 0.45 m clearance) over
-//! start-goal pairs across the field, for 200 to 5000 polygons.
+//! start-goal pairs across the field, for 200 to 5000 polygons. Then one route and one
+//! cost-to-go field (IPG's goal guidance) round a 20 m wall on maps 40 m, 10 km and
+//! 1000 km wide: the search must stay local, with fine cells, at any map size.
 //! `cargo bench --bench route [-- N...]`.
 
 use std::time::Instant;
 
 use ipgsim::geometry::{Aabb, Shape, Vec2};
 use ipgsim::map::{Map, Obstacle};
-use ipgsim::route::plan_route;
+use ipgsim::route::{CostToGo, plan_route};
 
 /// A deterministic field of `n` diamonds that keep 1.4 m from the points in `keep`.
 fn field(n: usize, keep: &[Vec2]) -> Map {
@@ -79,6 +81,51 @@ fn main() {
             "{n:>5} polygons: map {build:7.1} ms, route median {:8.1} ms, max {:8.1} ms ({waypoints} waypoints)",
             times[times.len() / 2],
             times[times.len() - 1]
+        );
+    }
+    wall_on_large_maps();
+}
+
+/// A 1 m x 20 m wall between (-8, 0.5) and (8, 0.5) on square maps of growing side: the
+/// median time of `plan_route` and of `CostToGo::build` over 5 repetitions, and the route's
+/// length (about 26.5 m round a wall end at every size).
+fn wall_on_large_maps() {
+    println!("route bench: round a 20 m wall, start and goal 16 m apart (0.45 m clearance)");
+    let (a, b) = (Vec2::new(-8.0, 0.5), Vec2::new(8.0, 0.5));
+    for side in [40.0, 1.0e4, 1.0e6] {
+        let h = 0.5 * side;
+        let wall = Shape::Rectangle {
+            center: [0.0, 0.0],
+            size: [1.0, 20.0],
+            angle: 0.0,
+        };
+        let map = Map::new(
+            Aabb {
+                min: [-h, -h],
+                max: [h, h],
+            },
+            vec![Obstacle::new(Some("wall".into()), wall).expect("a wall")],
+        );
+        let (mut routes, mut fields) = (Vec::new(), Vec::new());
+        let mut length = 0.0;
+        for _ in 0..5 {
+            let t = Instant::now();
+            let route = plan_route(&map, a, b, 0.45, 0.35);
+            routes.push(t.elapsed().as_secs_f64() * 1e3);
+            length = route
+                .iter()
+                .fold((a, 0.0), |(p, l), &q| (q, l + (q - p).norm()))
+                .1;
+            let t = Instant::now();
+            let field = CostToGo::build(&map, b, 0.45, a);
+            fields.push(t.elapsed().as_secs_f64() * 1e3);
+            assert!(field.distance(a).is_finite(), "the field reaches the start");
+        }
+        routes.sort_by(f64::total_cmp);
+        fields.sort_by(f64::total_cmp);
+        println!(
+            "{side:>9.0} m map: route {:7.2} ms ({length:.1} m), cost-to-go field {:7.2} ms",
+            routes[2], fields[2]
         );
     }
 }

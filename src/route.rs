@@ -4,17 +4,21 @@
 //! Used by agents that need a global reference path (blind agents, preferred
 //! velocities of ORCA agents) in maps where the straight line to the goal runs
 //! through walls.
+//!
+//! Maps up to 40 m a side are searched on one grid over the whole map; larger maps in
+//! rectangles around the points a search joins, growing until a way is found (see
+//! `grid::windows`), so that routes are found on fine cells at any map size.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::geometry::{Aabb, Vec2};
+use crate::geometry::Vec2;
 use crate::map::Map;
 
-/// Longest grid side (cells); coarser cells are used on larger maps.
-const MAX_CELLS_PER_SIDE: f64 = 400.0;
-/// Finest grid cell (m).
-const MIN_CELL: f64 = 0.05;
+mod field;
+mod grid;
+
+pub use field::CostToGo;
+use grid::{Grid, Memo, Open, windows};
 
 /// Smallest distance from `p` to any obstacle or the boundary edge (m).
 pub fn clearance(map: &Map, p: Vec2) -> f64 {
@@ -25,157 +29,6 @@ pub fn clearance(map: &Map, p: Vec2) -> f64 {
 /// (exact: segment-to-shape distances).
 pub fn segment_is_clear(map: &Map, a: Vec2, b: Vec2, c: f64) -> bool {
     map.segment_clear_of(a, b, c)
-}
-
-#[derive(Copy, Clone, PartialEq)]
-struct Open {
-    f: f64,
-    g: f64,
-    cell: usize,
-}
-impl Eq for Open {}
-impl Ord for Open {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // Min-heap on f, then larger g (deeper), then lower cell index: fully deterministic.
-        o.f.total_cmp(&self.f)
-            .then(self.g.total_cmp(&o.g))
-            .then(o.cell.cmp(&self.cell))
-    }
-}
-impl PartialOrd for Open {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
-/// A value per grid cell, computed the first time a search asks for it.
-struct Memo<T>(Vec<std::cell::Cell<Option<T>>>);
-
-impl<T: Copy> Memo<T> {
-    fn new(cells: usize) -> Self {
-        Self(vec![std::cell::Cell::new(None); cells])
-    }
-    fn get(&self, i: usize, compute: impl FnOnce() -> T) -> T {
-        self.0[i].get().unwrap_or_else(|| {
-            let v = compute();
-            self.0[i].set(Some(v));
-            v
-        })
-    }
-}
-
-/// A uniform grid of square cells over a rectangle (cell indices row-major).
-#[derive(Debug, Clone)]
-struct Grid {
-    domain: Aabb,
-    cell: f64,
-    nx: usize,
-    ny: usize,
-}
-
-impl Grid {
-    fn new(domain: Aabb, cell: f64) -> Self {
-        Self {
-            domain,
-            cell,
-            nx: (domain.width() / cell).ceil().max(1.0) as usize,
-            ny: (domain.height() / cell).ceil().max(1.0) as usize,
-        }
-    }
-    /// The grid over the whole map: cells as fine as `MIN_CELL`, at most
-    /// `MAX_CELLS_PER_SIDE` a side.
-    fn whole_map(map: &Map) -> Self {
-        let b = map.boundary;
-        Self::new(
-            b,
-            (b.width().max(b.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL),
-        )
-    }
-    /// Dijkstra from `source`, at path length `d0` (m), through the cells `passable`
-    /// allows: `settle(cell, length)` sees each cell as its length becomes final and ends
-    /// the search by returning true. Returns the lengths found (infinite where not reached).
-    fn dijkstra(
-        &self,
-        source: usize,
-        d0: f64,
-        passable: &dyn Fn(usize) -> bool,
-        mut settle: impl FnMut(usize, f64) -> bool,
-    ) -> Vec<f64> {
-        let mut dist = vec![f64::INFINITY; self.len()];
-        dist[source] = d0;
-        let mut heap = BinaryHeap::new();
-        heap.push(Open {
-            f: d0,
-            g: 0.0,
-            cell: source,
-        });
-        while let Some(Open { f: du, cell: u, .. }) = heap.pop() {
-            if du > dist[u] {
-                continue;
-            }
-            if settle(u, du) {
-                break;
-            }
-            for (v, step) in self.neighbours(u, Some(passable)) {
-                if du + step < dist[v] {
-                    dist[v] = du + step;
-                    heap.push(Open {
-                        f: dist[v],
-                        g: 0.0,
-                        cell: v,
-                    });
-                }
-            }
-        }
-        dist
-    }
-    fn len(&self) -> usize {
-        self.nx * self.ny
-    }
-    fn center(&self, i: usize) -> Vec2 {
-        Vec2::new(
-            self.domain.min[0] + ((i % self.nx) as f64 + 0.5) * self.cell,
-            self.domain.min[1] + ((i / self.nx) as f64 + 0.5) * self.cell,
-        )
-    }
-    fn index(&self, p: Vec2) -> usize {
-        let ix = (((p.x - self.domain.min[0]) / self.cell).floor() as isize)
-            .clamp(0, self.nx as isize - 1);
-        let iy = (((p.y - self.domain.min[1]) / self.cell).floor() as isize)
-            .clamp(0, self.ny as isize - 1);
-        iy as usize * self.nx + ix as usize
-    }
-    /// The 8-connected neighbours of `u` inside the grid with their step lengths (m);
-    /// with `passable`, only passable ones, and diagonals only between passable sides.
-    fn neighbours<'a>(
-        &'a self,
-        u: usize,
-        passable: Option<&'a dyn Fn(usize) -> bool>,
-    ) -> impl Iterator<Item = (usize, f64)> + 'a {
-        let (ux, uy) = ((u % self.nx) as isize, (u / self.nx) as isize);
-        NEIGHBOURS.iter().filter_map(move |&(dx, dy)| {
-            let (vx, vy) = (ux + dx, uy + dy);
-            if vx < 0 || vy < 0 || vx >= self.nx as isize || vy >= self.ny as isize {
-                return None;
-            }
-            let at = |x: isize, y: isize| y as usize * self.nx + x as usize;
-            let v = at(vx, vy);
-            if let Some(ok) = passable
-                && (!ok(v) || (dx != 0 && dy != 0 && (!ok(at(vx, uy)) || !ok(at(ux, vy)))))
-            {
-                return None;
-            }
-            let diagonal = dx != 0 && dy != 0;
-            Some((
-                v,
-                if diagonal {
-                    std::f64::consts::SQRT_2
-                } else {
-                    1.0
-                } * self.cell,
-            ))
-        })
-    }
 }
 
 /// A route from `start` to `goal` keeping `clearance` (m) from obstacles where possible:
@@ -191,64 +44,56 @@ pub fn plan_route(
     if segment_is_clear(map, start, goal, min_clearance) {
         return vec![goal];
     }
-    // First a grid over the neighbourhood of start and goal (fine cells even on huge
-    // maps), then over the whole map.
-    let b = map.boundary;
-    let span = (goal - start).norm();
-    let pad = (0.5 * span).max(5.0);
-    let local = Aabb {
-        min: [
-            (start.x.min(goal.x) - pad).max(b.min[0]),
-            (start.y.min(goal.y) - pad).max(b.min[1]),
-        ],
-        max: [
-            (start.x.max(goal.x) + pad).min(b.max[0]),
-            (start.y.max(goal.y) + pad).min(b.max[1]),
-        ],
-    };
-    for domain in [local, b] {
-        let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
-        let mut c = clearance;
-        loop {
-            if let Some(path) = grid_route(map, &domain, start, goal, c, cell) {
+    // Rectangles around start and goal, growing to the whole map: fine cells even on
+    // huge maps. Feasibility only shrinks as the clearance grows, so when the full
+    // clearance fails, a rectangle with no way at the smallest one is passed over at once.
+    let lowest = min_clearance.min(clearance);
+    for domain in windows(map, start, goal) {
+        let grid = Grid::over(domain);
+        if let Some(path) = grid_route(map, &grid, start, goal, clearance) {
+            return path;
+        }
+        if clearance <= lowest {
+            continue;
+        }
+        let Some(fallback) = grid_route(map, &grid, start, goal, lowest) else {
+            continue;
+        };
+        let step = 0.5 * (clearance - min_clearance).max(0.05);
+        let mut c = (clearance - step).max(min_clearance);
+        while c > lowest {
+            if let Some(path) = grid_route(map, &grid, start, goal, c) {
                 return path;
             }
-            if c <= min_clearance {
-                break;
-            }
-            c = (c - 0.5 * (clearance - min_clearance).max(0.05)).max(min_clearance);
+            c = (c - step).max(min_clearance);
         }
-        if domain == b {
-            break;
-        }
+        return fallback;
     }
     vec![goal]
 }
 
 /// A route on which a body of radius `clearance` (m) gets from `start` to `goal` without
-/// touching anything, or `None` when there is none: the straight line, else a search over
-/// the whole map's grid (start and goal count as reachable even where they sit closer to a
-/// wall). The waypoints after `start`, ending with `goal`. Unlike [`plan_route`] it does
-/// not fall back to a smaller clearance or the straight line. The grid has at most
-/// `MAX_CELLS_PER_SIDE` cells a side, so on large maps a gap much narrower than a cell may
-/// be missed.
+/// touching anything, or `None` when there is none: the straight line, else a grid search
+/// (the whole map's grid on maps up to 40 m a side, else rectangles around start and goal
+/// growing to the whole map; start and goal count as reachable even where they sit closer
+/// to a wall). The waypoints after `start`, ending with `goal`. Unlike [`plan_route`] it
+/// does not fall back to a smaller clearance or the straight line. Grids have at most 400
+/// cells a side, so a gap much narrower than a cell of a large rectangle may be missed.
 pub fn route_keeping(map: &Map, start: Vec2, goal: Vec2, clearance: f64) -> Option<Vec<Vec2>> {
     if segment_is_clear(map, start, goal, clearance) {
         return Some(vec![goal]);
     }
-    let grid = Grid::whole_map(map);
-    grid_route(map, &grid.domain, start, goal, clearance, grid.cell)
+    if let Some(grid) = Grid::fine_whole_map(map) {
+        return grid_route(map, &grid, start, goal, clearance);
+    }
+    windows(map, start, goal)
+        .into_iter()
+        .find_map(|domain| grid_route(map, &Grid::over(domain), start, goal, clearance))
 }
 
-fn grid_route(
-    map: &Map,
-    b: &Aabb,
-    start: Vec2,
-    goal: Vec2,
-    c: f64,
-    cell: f64,
-) -> Option<Vec<Vec2>> {
-    let grid = Grid::new(*b, cell);
+/// A* on `grid` through cells keeping `c` (m), then string pulling.
+fn grid_route(map: &Map, grid: &Grid, start: Vec2, goal: Vec2, c: f64) -> Option<Vec<Vec2>> {
+    let cell = grid.cell;
     let center = |i: usize| grid.center(i);
     let index = |p: Vec2| grid.index(p);
     // Each cell's clearance capped at `c`, found as the search reaches it: A* looks at a
@@ -352,6 +197,7 @@ fn grid_route(
 
 /// The nearest point, by path length, that a body of radius `clearance` (m) can drive to
 /// from `start` and where `accept` holds: a Dijkstra search over the whole map's grid
+/// (on maps over 40 m a side, over the square reaching `max_distance` around `start`)
 /// through cells that keep `clearance` from obstacles and the boundary and that `blocked`
 /// does not rule out (the start cell is always passable), at most `max_distance` (m)
 /// long. Returns the cell centre and the path length, or `None`.
@@ -366,7 +212,19 @@ pub fn nearest_spot(
     if accept(start) {
         return Some((start, 0.0));
     }
-    let grid = Grid::whole_map(map);
+    let grid = Grid::fine_whole_map(map).unwrap_or_else(|| {
+        let (b, reach) = (map.boundary, max_distance.min(1e9) + 1.0);
+        Grid::over(crate::geometry::Aabb {
+            min: [
+                (start.x - reach).max(b.min[0]),
+                (start.y - reach).max(b.min[1]),
+            ],
+            max: [
+                (start.x + reach).min(b.max[0]),
+                (start.y + reach).min(b.max[1]),
+            ],
+        })
+    });
     let s = grid.index(start);
     let known = Memo::new(grid.len());
     let passable = |i: usize| {
@@ -397,112 +255,3 @@ fn clearance_at(map: &Map, a: Vec2, b: Vec2) -> f64 {
 
 #[cfg(test)]
 mod tests;
-
-/// Path length to one goal from every cell of a grid (Dijkstra over cells that keep a
-/// clearance), for steering toward goals hidden behind walls.
-#[derive(Debug, Clone)]
-pub struct CostToGo {
-    grid: Grid,
-    dist: Vec<f64>,
-    goal: Vec2,
-}
-
-impl CostToGo {
-    /// Builds the field of `goal` over the whole map, through cells at least `clearance`
-    /// from obstacles and the boundary.
-    pub fn build(map: &Map, goal: Vec2, clearance: f64) -> Self {
-        let grid = Grid::whole_map(map);
-        let free: Vec<bool> = (0..grid.len())
-            .map(|i| map.clear_of(grid.center(i), clearance))
-            .collect();
-        let g = grid.index(goal);
-        let dist = grid.dijkstra(g, (grid.center(g) - goal).norm(), &|i| free[i], |_, _| {
-            false
-        });
-        Self { grid, dist, goal }
-    }
-
-    /// Path length from the cell of `p` to the goal (m); infinite when no way leads there.
-    pub fn distance(&self, p: Vec2) -> f64 {
-        self.dist[self.grid.index(p)]
-    }
-
-    /// The goal the distances lead to (m).
-    pub fn goal(&self) -> Vec2 {
-        self.goal
-    }
-
-    /// A stand-in goal for an agent at `p`: the goal itself when in clear view, else a
-    /// point in the direction of the farthest route point in view, as far away as the
-    /// route is long (so a quadratic goal cost pulls as hard as toward the real goal).
-    pub fn steer(&self, map: &Map, p: Vec2, min_clearance: f64) -> Vec2 {
-        if segment_is_clear(map, p, self.goal, min_clearance) {
-            return self.goal;
-        }
-        let grid = &self.grid;
-        // Start from the best reachable cell around p (p may sit closer to a wall).
-        let mut u = grid.index(p);
-        if !self.dist[u].is_finite() {
-            let (ux, uy) = ((u % grid.nx) as isize, (u / grid.nx) as isize);
-            let mut best = (f64::INFINITY, u);
-            for dy in -3..=3 {
-                for dx in -3..=3 {
-                    let (x, y) = (ux + dx, uy + dy);
-                    if x >= 0 && y >= 0 && x < grid.nx as isize && y < grid.ny as isize {
-                        let v = y as usize * grid.nx + x as usize;
-                        let d = self.dist[v] + (grid.center(v) - p).norm();
-                        if d < best.0 {
-                            best = (d, v);
-                        }
-                    }
-                }
-            }
-            if !best.0.is_finite() {
-                return self.goal; // unreachable: fall back to the straight pull
-            }
-            u = best.1;
-        }
-        let remaining = self.dist[u] + (grid.center(u) - p).norm();
-        // The route down the field (up to 8 m ahead), then the farthest of its points in
-        // view, checked every few cells.
-        let mut path = vec![u];
-        let max_cells = (8.0 / grid.cell).ceil() as usize;
-        while path.len() < max_cells {
-            let u = *path.last().unwrap_or(&u);
-            let next = grid.neighbours(u, None).map(|(v, _)| v).fold(u, |best, v| {
-                if self.dist[v] < self.dist[best] {
-                    v
-                } else {
-                    best
-                }
-            });
-            if next == u {
-                break;
-            }
-            path.push(next);
-        }
-        let mut seen = grid.center(path[0]);
-        for &v in path.iter().step_by(4).skip(1) {
-            if !segment_is_clear(map, p, grid.center(v), min_clearance) {
-                break;
-            }
-            seen = grid.center(v);
-        }
-        let dir = seen - p;
-        if dir.norm() < 1e-9 {
-            return self.goal;
-        }
-        p + dir * (remaining / dir.norm())
-    }
-}
-
-const NEIGHBOURS: [(isize, isize); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];

@@ -137,7 +137,7 @@ impl GiveWay {
                     parked.add_obstacle(o);
                 }
             }
-            let way_out = CostToGo::build(&parked, me.goal, me.r);
+            let way_out = CostToGo::build(&parked, me.goal, me.r, me.p);
             // Off every other's route by `clearance` where there is room (the others'
             // games keep about a safety distance), else by the bodies and the margin.
             let search = |clearance: f64| {

@@ -42,11 +42,12 @@ impl IpgPlanner {
                 {
                     return g;
                 }
-                let field = self
-                    .fields
-                    .entry((g.x.to_bits(), g.y.to_bits()))
-                    .or_insert_with(|| CostToGo::build(obs.map, g, clearance));
-                field.steer(obs.map, p, self.radius)
+                let key = (g.x.to_bits(), g.y.to_bits());
+                if !self.fields.get(&key).is_some_and(|f| f.covers(p)) {
+                    self.fields
+                        .insert(key, CostToGo::build(obs.map, g, clearance, p));
+                }
+                self.fields[&key].steer(obs.map, p, self.radius)
             })
             .collect()
     }
