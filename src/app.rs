@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::builtin;
-use crate::output::replay::{self, FrameRecorder, PlanRecorder, Replay};
+use crate::output::replay::{self, FrameSpool, PlanRecorder, ReplayMeta};
 use crate::output::{
-    EpisodeReport, Staged, TrajectoryRecorder, commit_all, escape_markup, render_svg, stage_bytes,
-    write_atomic,
+    AtomicFile, EpisodeReport, TrajectoryRecorder, commit_all, escape_markup, render_svg,
+    stage_bytes, write_atomic,
 };
 use crate::plugin::PluginError;
 use crate::registry::Registry;
@@ -132,8 +132,10 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
     let mut sim = scene.simulation()?;
 
     let csv_path = out_dir.join("trajectory.csv");
-    let mut rec = TrajectoryRecorder::new(Some(&csv_path), &sim).map_err(io(&csv_path))?;
-    let mut frames = FrameRecorder::new(&sim);
+    let mut rec = TrajectoryRecorder::new(&csv_path, &sim).map_err(io(&csv_path))?;
+    // Frames go to a spool file in the output folder as the run goes: memory stays
+    // O(agents), whatever the number of steps.
+    let mut frames = FrameSpool::new(&out_dir, &sim).map_err(io(&out_dir))?;
     let mut plans = opts.record_plans.then(|| PlanRecorder::new(&sim));
     let bar = if opts.progress {
         indicatif::ProgressBar::new(scene.settings.max_steps)
@@ -141,12 +143,15 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
         indicatif::ProgressBar::hidden()
     };
     let mut write_error = None;
+    let mut spool_error = None;
     sim.run(|sim| {
         bar.set_position(sim.world().step);
         if write_error.is_none() {
             write_error = rec.record(sim).err();
         }
-        frames.record(sim);
+        if spool_error.is_none() {
+            spool_error = frames.record(sim).err();
+        }
         if let Some(p) = &mut plans {
             p.record(sim);
         }
@@ -155,27 +160,34 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
     if let Some(e) = write_error {
         return Err(io(&csv_path)(e));
     }
+    if let Some(e) = spool_error {
+        return Err(io(&out_dir)(e));
+    }
+    let frames = frames.finish().map_err(io(&out_dir))?;
     // Every output is written and synced under a temporary name first, then all are
     // renamed into place: a failure leaves the previous run's set whole.
-    let (paths, csv) = rec.finish_staged().map_err(io(&csv_path))?;
-    let mut staged: Vec<Staged> = csv.into_iter().collect();
+    let mut staged = vec![rec.finish_staged().map_err(io(&csv_path))?];
 
     let report = EpisodeReport::new(&scene, &sim);
     let json_path = out_dir.join("episode.json");
-    let json = serde_json::to_vec_pretty(&report).expect("report serialises");
-    staged.push(stage_bytes(&json_path, &json).map_err(io(&json_path))?);
+    let mut json = AtomicFile::create(&json_path).map_err(io(&json_path))?;
+    serde_json::to_writer_pretty(&mut json, &report)
+        .map_err(std::io::Error::from)
+        .map_err(io(&json_path))?;
+    staged.push(json.stage().map_err(io(&json_path))?);
     let svg_path = out_dir.join("trajectory.svg");
-    let svg = render_svg(&scene, &report, &paths);
+    let svg = render_svg(&scene, &report, &frames).map_err(io(&out_dir))?;
     staged.push(stage_bytes(&svg_path, svg.as_bytes()).map_err(io(&svg_path))?);
-    let plans = plans.map(PlanRecorder::finish);
-    if let Some(log) = &plans {
+    let plans = plans.map(PlanRecorder::finish).unwrap_or_default();
+    if opts.record_plans {
         let path = out_dir.join(replay::PLANS_FILE);
-        staged.push(stage_bytes(&path, &replay::plans_bytes(log)).map_err(io(&path))?);
+        staged.push(stage_bytes(&path, &replay::plans_bytes(&plans)).map_err(io(&path))?);
     }
-    let replay = Replay::new(&scene, &report, frames, plans);
+    let meta = ReplayMeta::new(&scene, &report, &plans);
     let html_path = out_dir.join(replay::REPLAY_FILE);
-    let html = replay::replay_html(&replay);
-    staged.push(stage_bytes(&html_path, html.as_bytes()).map_err(io(&html_path))?);
+    let mut html = AtomicFile::create(&html_path).map_err(io(&html_path))?;
+    replay::write_replay_html(&mut html, &meta, &frames, &plans).map_err(io(&html_path))?;
+    staged.push(html.stage().map_err(io(&html_path))?);
     commit_all(staged).map_err(|(path, e)| io(&path)(e))?;
     Ok(RunResult { report, out_dir })
 }
@@ -459,13 +471,20 @@ pub fn eval_replays(
                 .expect("records are of these variants");
             let concrete = crate::eval::episode_scene(&scene, spec, r.seed)?;
             let mut sim = concrete.simulation()?;
-            let mut frames = FrameRecorder::new(&sim);
+            let path = dir.join(format!("{}-seed{}.html", slug(&r.variant), r.seed));
+            let mut frames = FrameSpool::new(&dir, &sim).map_err(io(&dir))?;
             let mut plans = PlanRecorder::new(&sim);
+            let mut spool_error = None;
             sim.run(|s| {
-                frames.record(s);
+                if spool_error.is_none() {
+                    spool_error = frames.record(s).err();
+                }
                 plans.record(s);
             });
-            let path = dir.join(format!("{}-seed{}.html", slug(&r.variant), r.seed));
+            if let Some(e) = spool_error {
+                return Err(io(&dir)(e));
+            }
+            let frames = frames.finish().map_err(io(&dir))?;
             if sim.world().step != r.steps {
                 return Err(io(&path)(std::io::Error::other(format!(
                     "episode `{}` seed {} ran {} steps again but {} in episodes.jsonl",
@@ -476,8 +495,11 @@ pub fn eval_replays(
                 ))));
             }
             let report = EpisodeReport::new(&concrete, &sim);
-            let replay = Replay::new(&concrete, &report, frames, Some(plans.finish()));
-            write_atomic(&path, replay::replay_html(&replay).as_bytes()).map_err(io(&path))?;
+            let plans = plans.finish();
+            let meta = ReplayMeta::new(&concrete, &report, &plans);
+            let mut page = AtomicFile::create(&path).map_err(io(&path))?;
+            replay::write_replay_html(&mut page, &meta, &frames, &plans).map_err(io(&path))?;
+            page.commit().map_err(io(&path))?;
             Ok(path)
         })
         .collect::<Result<_, _>>()?;

@@ -32,28 +32,17 @@ pub fn escape_markup(s: &str) -> String {
 /// The header of `trajectory.csv`.
 pub const TRAJECTORY_HEADER: &str = "step,time,agent,name,x,y,theta,v,vx,vy,status";
 
-/// Streams one CSV row per present agent per step and keeps the positions for the picture.
+/// Streams one CSV row per agent per step to `trajectory.csv` (memory O(agents)).
 pub struct TrajectoryRecorder {
-    csv: Option<AtomicFile>,
-    /// Per agent: (step, x, y) of every recorded row.
-    pub paths: Vec<Vec<(u64, f64, f64)>>,
+    csv: AtomicFile,
 }
 
 impl TrajectoryRecorder {
-    /// Records to `csv` (or only in memory when `None`), starting with the initial state.
-    pub fn new(csv: Option<&Path>, sim: &Simulation) -> std::io::Result<Self> {
-        let csv = match csv {
-            Some(p) => {
-                let mut f = AtomicFile::create(p)?;
-                writeln!(f, "{TRAJECTORY_HEADER}")?;
-                Some(f)
-            }
-            None => None,
-        };
-        let mut r = Self {
-            csv,
-            paths: vec![Vec::new(); sim.world().agents.len()],
-        };
+    /// Records to `csv`, starting with the initial state.
+    pub fn new(csv: &Path, sim: &Simulation) -> std::io::Result<Self> {
+        let mut csv = AtomicFile::create(csv)?;
+        writeln!(csv, "{TRAJECTORY_HEADER}")?;
+        let mut r = Self { csv };
         r.record(sim)?;
         Ok(r)
     }
@@ -62,60 +51,40 @@ impl TrajectoryRecorder {
     pub fn record(&mut self, sim: &Simulation) -> std::io::Result<()> {
         let w = sim.world();
         let t = sim.time();
+        // Removed agents keep their rows (last position, status `removed`).
         for (i, a) in w.agents.iter().enumerate() {
             let s = w.states[i];
-            // Removed agents keep their rows (last position, status `removed`) but leave
-            // the picture.
-            if w.status[i].is_present() || self.just_removed(sim, i) {
-                self.paths[i].push((w.step, s.x, s.y));
-            }
-            if let Some(f) = &mut self.csv {
-                let vel = s.velocity();
-                let status = w.status[i].name();
-                writeln!(
-                    f,
-                    "{},{},{},{},{},{},{},{},{},{},{}",
-                    w.step,
-                    t,
-                    a.id,
-                    csv_field(&a.name),
-                    s.x,
-                    s.y,
-                    s.theta,
-                    s.v,
-                    vel.x,
-                    vel.y,
-                    status
-                )?;
-            }
+            let vel = s.velocity();
+            writeln!(
+                self.csv,
+                "{},{},{},{},{},{},{},{},{},{},{}",
+                w.step,
+                t,
+                a.id,
+                csv_field(&a.name),
+                s.x,
+                s.y,
+                s.theta,
+                s.v,
+                vel.x,
+                vel.y,
+                w.status[i].name()
+            )?;
         }
         Ok(())
     }
 
-    // The step an agent is removed still gets its final row.
-    fn just_removed(&self, sim: &Simulation, i: usize) -> bool {
-        sim.metrics()[i].reached_step == Some(sim.world().step)
-    }
-
     /// Completes the CSV file.
-    pub fn finish(self) -> std::io::Result<Vec<AgentPath>> {
-        let (paths, csv) = self.finish_staged()?;
-        if let Some(f) = csv {
-            f.commit()?;
-        }
-        Ok(paths)
+    pub fn finish(self) -> std::io::Result<()> {
+        self.csv.commit()
     }
 
     /// Completes the CSV file under its temporary name, to be renamed into place with the
     /// run's other outputs ([`commit_all`]).
-    pub fn finish_staged(self) -> std::io::Result<(Vec<AgentPath>, Option<Staged>)> {
-        let csv = self.csv.map(AtomicFile::stage).transpose()?;
-        Ok((self.paths, csv))
+    pub fn finish_staged(self) -> std::io::Result<Staged> {
+        self.csv.stage()
     }
 }
-
-/// One agent's recorded path: (step, x, y) per recorded step.
-pub type AgentPath = Vec<(u64, f64, f64)>;
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {

@@ -7,6 +7,7 @@
 use std::fmt::Write;
 
 use crate::geometry::Shape;
+use crate::output::replay::{FrameSource, agent_path, block_agents, blocks, is_drawn};
 use crate::output::{EpisodeReport, escape_markup};
 use crate::scene::Scene;
 
@@ -199,8 +200,40 @@ fn arrows(pts: &[(f64, f64)], at: &[f64], size: f64) -> String {
     d
 }
 
-/// Renders the picture of one episode. `paths[i]` are agent i's recorded (step, x, y).
-pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64, f64)>]) -> String {
+/// Calls `each(i, path)` with every agent's drawn path (see [`agent_path`]), reading the
+/// frames a block of agents at a time.
+fn for_each_path(
+    frames: &dyn FrameSource,
+    mut each: impl FnMut(usize, &[(u64, f64, f64)]),
+) -> std::io::Result<()> {
+    // Per agent and frame: x, y, status, and the path's (step, x, y).
+    let block = block_agents(frames, 4 + 4 + 1 + 24);
+    let nf = frames.frames().max(1);
+    for agents in blocks(frames.agents(), block) {
+        let xs = frames.column(0, agents.clone())?;
+        let ys = frames.column(1, agents.clone())?;
+        let status = frames.status_column(agents.clone())?;
+        for (k, i) in agents.enumerate() {
+            let span = k * nf..(k + 1) * nf;
+            let path = agent_path(
+                frames.first_step(),
+                &xs[span.clone()],
+                &ys[span.clone()],
+                &status[span],
+            );
+            each(i, &path);
+        }
+    }
+    Ok(())
+}
+
+/// Renders the picture of one episode from its frames (every agent's path: where it was
+/// present, and where it was removed).
+pub fn render_svg(
+    scene: &Scene,
+    report: &EpisodeReport,
+    frames: &dyn FrameSource,
+) -> std::io::Result<String> {
     let b = scene.map.boundary;
     let scale = (1100.0 / b.width())
         .min(700.0 / b.height())
@@ -285,17 +318,26 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
         }
     }
     let line_w = f.len(0.06).clamp(1.5, 4.0);
-    let total_s: f64 = paths
-        .iter()
-        .map(|p| p.len().saturating_sub(1) as f64 * dt)
-        .sum();
+    // Frames drawn: the status columns alone tell.
+    let mut drawn = 0usize;
+    let nf = frames.frames().max(1);
+    for agents in blocks(frames.agents(), block_agents(frames, 1)) {
+        for st in frames.status_column(agents)?.chunks(nf) {
+            let n = (0..st.len()).filter(|&f| is_drawn(st, f)).count();
+            drawn += n.saturating_sub(1);
+        }
+    }
+    let total_s = drawn as f64 * dt;
     let interval = dot_interval(total_s);
     let every = ((interval / dt).round() as u64).max(1);
     let label_rings = n <= 6;
     let arrow_at: &[f64] = if listed { &[0.2, 0.5, 0.8] } else { &[0.5] };
     let arrow_size = (line_w * 3.5).max(7.0);
     // Paths first (all under every mark), then each agent's marks.
-    for (i, path) in paths.iter().enumerate().filter(|(_, p)| p.len() >= 2) {
+    for_each_path(frames, |i, path| {
+        if path.len() < 2 {
+            return;
+        }
         let px: Vec<(f64, f64)> = path.iter().map(|&(_, x, y)| (f.x(x), f.y(y))).collect();
         let kept: Vec<(f64, f64)> = simplify(&px, SIMPLIFY_PX)
             .into_iter()
@@ -319,8 +361,12 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
                 hex(agent_rgb(i))
             );
         }
-    }
-    for (i, path) in paths.iter().enumerate() {
+    })?;
+    let mut last: Vec<Option<(f64, f64)>> = vec![None; n];
+    for_each_path(frames, |i, path| {
+        if let (Some(l), Some(&(_, x, y))) = (last.get_mut(i), path.last()) {
+            *l = Some((x, y));
+        }
         let c = agent_rgb(i);
         let marks: Vec<(u64, f64, f64)> = path
             .iter()
@@ -364,7 +410,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
         if !marks.is_empty() {
             s.push('\n');
         }
-    }
+    })?;
     for a in &scene.agents {
         let i = a.spec.id.0;
         let c = hex(agent_rgb(i));
@@ -385,7 +431,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
             -2.0 * arm,
             2.0 * arm
         );
-        if let Some(&(_, x, y)) = paths.get(i).and_then(|p| p.last()) {
+        if let Some((x, y)) = last.get(i).copied().flatten() {
             let _ = write!(
                 s,
                 r#"<circle class="end" cx="{:.1}" cy="{:.1}" r="{r:.1}" fill="{c}" fill-opacity="0.35" stroke="{c}" stroke-width="1"/>"#,
@@ -449,7 +495,7 @@ pub fn render_svg(scene: &Scene, report: &EpisodeReport, paths: &[Vec<(u64, f64,
         );
     }
     s.push_str("</svg>\n");
-    s
+    Ok(s)
 }
 
 /// Collision marks: a ring and a cross each when few, else one path of small crosses (one

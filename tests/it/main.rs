@@ -30,4 +30,5 @@ mod sampled_goals_leave_a_way;
 mod scene_round_trip;
 mod scenes;
 mod stepping;
+mod streamed_outputs;
 mod validation;

@@ -12,7 +12,7 @@ fn removed_agents_keep_their_csv_rows() {
     let mut sim = scene.simulation().unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.csv");
-    let mut rec = ipgsim::output::TrajectoryRecorder::new(Some(&path), &sim).unwrap();
+    let mut rec = ipgsim::output::TrajectoryRecorder::new(&path, &sim).unwrap();
     sim.run(|s| rec.record(s).unwrap());
     rec.finish().unwrap();
     let csv = std::fs::read_to_string(&path).unwrap();

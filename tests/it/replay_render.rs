@@ -9,7 +9,7 @@ use ipgsim::output::gif::{
 };
 use ipgsim::output::raster::{Image, RasterOptions, draw_frame};
 use ipgsim::output::replay::{FrameRecorder, PlanRecorder, Replay};
-use ipgsim::output::{EpisodeReport, TrajectoryRecorder, render_svg};
+use ipgsim::output::{EpisodeReport, render_svg};
 
 /// A built-in scene run for at most `steps` steps: its replay (with plans when asked),
 /// and its SVG picture.
@@ -19,17 +19,15 @@ fn run(scene: &str, steps: u64, plans: bool) -> (Replay, String) {
     let mut sim = s.simulation().unwrap();
     let mut frames = FrameRecorder::new(&sim);
     let mut rec = plans.then(|| PlanRecorder::new(&sim));
-    let mut paths = TrajectoryRecorder::new(None, &sim).unwrap();
     sim.run(|sim| {
         frames.record(sim);
-        paths.record(sim).unwrap();
         if let Some(r) = &mut rec {
             r.record(sim);
         }
     });
     let report = EpisodeReport::new(&s, &sim);
-    let svg = render_svg(&s, &report, &paths.finish().unwrap());
     let replay = Replay::new(&s, &report, frames, rec.map(PlanRecorder::finish));
+    let svg = render_svg(&s, &report, &replay).unwrap();
     (replay, svg)
 }
 

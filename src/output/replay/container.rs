@@ -18,11 +18,13 @@
 //! `{"format": "ipgsim-plans", "version": 1, "diagnostics": [...], "statuses": [...]}`).
 
 use std::collections::HashMap;
+use std::io::Write;
 use std::path::Path;
 
-use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use safetensors::tensor::{Dtype, Metadata, SafeTensors, TensorInfo, TensorView};
 
-use super::record::{dequantise, quantise};
+use super::frames::{BLOCK_BYTES, FrameSource, block_agents, blocks};
+use super::record::dequantise;
 use super::{PlanLog, PlanRecord, REPLAY_VERSION, Replay, ReplayMeta, STATE_SCALE};
 use crate::fsio::write_atomic;
 
@@ -61,9 +63,6 @@ impl Tensors {
     fn u16s(&mut self, name: &str, v: &[u16]) {
         let b = v.iter().flat_map(|x| x.to_le_bytes()).collect();
         self.0.push((name.into(), Dtype::U16, vec![v.len()], b));
-    }
-    fn u8s(&mut self, name: &str, shape: Vec<usize>, v: &[u8]) {
-        self.0.push((name.into(), Dtype::U8, shape, v.to_vec()));
     }
     fn serialize(&self, metadata: HashMap<String, String>) -> Vec<u8> {
         let views: Vec<(String, TensorView<'_>)> = self
@@ -128,27 +127,104 @@ fn add_plans(t: &mut Tensors, log: &PlanLog) {
 
 /// The whole replay as safetensors bytes.
 pub fn replay_bytes(replay: &Replay) -> Vec<u8> {
-    let (f, a) = (replay.frames(), replay.agents());
+    let mut out = Vec::new();
+    write_replay(&mut out, &replay.meta, replay, &replay.plans).expect("writes to memory");
+    out
+}
+
+/// A tensor to write: its bytes, or a name for those streamed from the frames.
+enum Data {
+    Bytes(Vec<u8>),
+    StatesDelta,
+    Status,
+}
+
+/// Writes the replay of `meta`, `frames` and `plans` as safetensors bytes to `out`,
+/// reading the frames a block of agents at a time: memory stays O(agents) for frames
+/// spooled to disk. The bytes are those `safetensors::serialize` would give.
+pub fn write_replay(
+    out: &mut dyn Write,
+    meta: &ReplayMeta,
+    frames: &dyn FrameSource,
+    plans: &PlanLog,
+) -> std::io::Result<()> {
+    let (f, a) = (frames.frames(), frames.agents());
     let mut t = Tensors::default();
-    // Frames are on the grid already (FrameRecorder), so quantising again is exact.
-    let mut deltas = Vec::with_capacity(4 * a * f);
-    for (c, scale) in STATE_SCALE.iter().enumerate() {
-        for agent in 0..a {
-            let mut prev = 0i32;
-            for frame in 0..f {
-                let q = quantise(replay.states[frame * a + agent][c] as f64, *scale);
-                deltas.push(q.wrapping_sub(prev));
-                prev = q;
+    if meta.has_plans {
+        add_plans(&mut t, plans);
+    }
+    let mut tensors: Vec<(String, Dtype, Vec<usize>, usize, Data)> =
+        t.0.into_iter()
+            .map(|(n, d, s, b)| (n, d, s, b.len(), Data::Bytes(b)))
+            .collect();
+    tensors.push((
+        "states_delta".into(),
+        Dtype::I32,
+        vec![4, a, f],
+        16 * a * f,
+        Data::StatesDelta,
+    ));
+    tensors.push(("status".into(), Dtype::U8, vec![f, a], a * f, Data::Status));
+    // The order and header of `safetensors::serialize`: by descending dtype, then name.
+    tensors.sort_by(|l, r| r.1.cmp(&l.1).then(l.0.cmp(&r.0)));
+    let mut offset = 0;
+    let mut infos = Vec::with_capacity(tensors.len());
+    for (name, dtype, shape, len, _) in &tensors {
+        let info = TensorInfo {
+            dtype: *dtype,
+            shape: shape.clone(),
+            data_offsets: (offset, offset + len),
+        };
+        offset += len;
+        infos.push((name.clone(), info));
+    }
+    let json = serde_json::to_string(meta).expect("meta serialises");
+    let header = Metadata::new(Some(HashMap::from([("replay".to_string(), json)])), infos)
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let mut header = serde_json::to_string(&header)
+        .map_err(std::io::Error::other)?
+        .into_bytes();
+    header.resize(header.len().next_multiple_of(8), b' ');
+    out.write_all(&(header.len() as u64).to_le_bytes())?;
+    out.write_all(&header)?;
+    for (_, _, _, _, data) in tensors {
+        match data {
+            Data::Bytes(b) => out.write_all(&b)?,
+            Data::StatesDelta => write_states_delta(out, frames)?,
+            Data::Status => {
+                let per = (BLOCK_BYTES / a.max(1)).max(1);
+                let mut start = 0;
+                while start < f {
+                    let end = (start + per).min(f);
+                    out.write_all(&frames.status_frames(start..end)?)?;
+                    start = end;
+                }
             }
         }
     }
-    t.i32s_shaped("states_delta", vec![4, a, f], &deltas);
-    t.u8s("status", vec![f, a], &replay.status);
-    if replay.meta.has_plans {
-        add_plans(&mut t, &replay.plans);
+    Ok(())
+}
+
+/// `states_delta` I32 [4, A, F]: per component and agent, differences over frames.
+fn write_states_delta(out: &mut dyn Write, frames: &dyn FrameSource) -> std::io::Result<()> {
+    let (f, a) = (frames.frames(), frames.agents());
+    let block = block_agents(frames, 4);
+    let mut bytes = Vec::new();
+    for c in 0..STATE_SCALE.len() {
+        for agents in blocks(a, block) {
+            let column = frames.column(c, agents)?;
+            for per_agent in column.chunks(f.max(1)) {
+                bytes.clear();
+                let mut prev = 0i32;
+                for &q in per_agent {
+                    bytes.extend(q.wrapping_sub(prev).to_le_bytes());
+                    prev = q;
+                }
+                out.write_all(&bytes)?;
+            }
+        }
     }
-    let meta = serde_json::to_string(&replay.meta).expect("meta serialises");
-    t.serialize(HashMap::from([("replay".to_string(), meta)]))
+    Ok(())
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]

@@ -2,14 +2,16 @@
 //! embedded as base64 of the gzip of its safetensors bytes, decoded by the browser's
 //! `DecompressionStream`: one file, no network, opens from disk.
 
-use std::io::Write;
+use std::io::{BufWriter, Write};
 
 use base64::Engine;
+use base64::write::EncoderWriter;
 use flate2::Compression;
 use flate2::write::GzEncoder;
 
-use super::Replay;
-use super::container::replay_bytes;
+use super::container::write_replay;
+use super::frames::FrameSource;
+use super::{PlanLog, Replay, ReplayMeta};
 use crate::output::escape_markup;
 
 /// The viewer a run writes beside `trajectory.svg`.
@@ -21,16 +23,36 @@ const TITLE_SLOT: &str = "__IPGSIM_REPLAY_TITLE__";
 
 /// The whole page of `replay`.
 pub fn replay_html(replay: &Replay) -> String {
-    let bytes = replay_bytes(replay);
-    let mut gz = GzEncoder::new(Vec::with_capacity(bytes.len() / 3), Compression::default());
-    gz.write_all(&bytes).expect("writes to memory");
-    let packed = gz.finish().expect("writes to memory");
-    let data = base64::engine::general_purpose::STANDARD.encode(packed);
-    let title = escape_markup(&format!("{} - ipgsim replay", replay.meta.scene));
-    // The data slot is replaced last: its text never contains the title slot.
-    TEMPLATE
-        .replacen(TITLE_SLOT, &title, 1)
-        .replacen(DATA_SLOT, &data, 1)
+    let mut page = Vec::new();
+    write_replay_html(&mut page, &replay.meta, replay, &replay.plans).expect("writes to memory");
+    String::from_utf8(page).expect("the page is UTF-8")
+}
+
+/// Writes the page of the replay of `meta`, `frames` and `plans` to `out`, streaming the
+/// data (safetensors, gzip, base64) so that spooled frames never sit whole in memory.
+pub fn write_replay_html(
+    out: &mut dyn Write,
+    meta: &ReplayMeta,
+    frames: &dyn FrameSource,
+    plans: &PlanLog,
+) -> std::io::Result<()> {
+    let title = escape_markup(&format!("{} - ipgsim replay", meta.scene));
+    // Split at the data slot first: a title can never be taken for it.
+    let (before, after) = TEMPLATE
+        .split_once(DATA_SLOT)
+        .expect("the viewer has a data slot");
+    out.write_all(before.replacen(TITLE_SLOT, &title, 1).as_bytes())?;
+    {
+        let b64 = EncoderWriter::new(&mut *out, &base64::engine::general_purpose::STANDARD);
+        let mut gz = GzEncoder::new(
+            BufWriter::with_capacity(1 << 16, b64),
+            Compression::default(),
+        );
+        write_replay(&mut gz, meta, frames, plans)?;
+        let mut b64 = gz.finish()?.into_inner().map_err(|e| e.into_error())?;
+        b64.finish()?;
+    }
+    out.write_all(after.as_bytes())
 }
 
 /// Unpacks the replay embedded in a page written by [`replay_html`].

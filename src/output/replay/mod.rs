@@ -4,19 +4,25 @@
 //! renderer and the MCAP export.
 //!
 //! Files: `record` ([`FrameRecorder`], [`PlanRecorder`]: read a running simulation, change
-//! nothing), `container` (the safetensors layout of `plans.safetensors` and of the data
+//! nothing), `frames` ([`FrameSource`]: frames from memory or from the [`FrameSpool`] a run
+//! streams them into), `container` (the safetensors layout of `plans.safetensors` and of the data
 //! inside `replay.html`), `html` (the self-contained viewer page), `load` (a replay back
 //! from a run's folder).
 
 mod container;
+mod frames;
 mod html;
 mod load;
 mod record;
 
 pub use container::{
     ContainerError, PLANS_FILE, plans_bytes, read_plans, read_replay, replay_bytes, write_plans,
+    write_replay,
 };
-pub use html::{REPLAY_FILE, replay_from_html, replay_html};
+pub use frames::{
+    BLOCK_BYTES, FrameSource, FrameSpool, SpooledFrames, agent_path, block_agents, blocks, is_drawn,
+};
+pub use html::{REPLAY_FILE, replay_from_html, replay_html, write_replay_html};
 pub use load::{LoadError, load_dir, replay_page};
 pub use record::{FrameRecorder, PlanRecorder};
 
@@ -188,14 +194,10 @@ pub fn status_code(s: AgentStatus) -> u8 {
     }
 }
 
-impl Replay {
-    /// The replay of a finished (or stopped) run of `scene`.
-    pub fn new(
-        scene: &Scene,
-        report: &EpisodeReport,
-        frames: FrameRecorder,
-        plans: Option<PlanLog>,
-    ) -> Self {
+impl ReplayMeta {
+    /// The description of a finished (or stopped) run of `scene`, with the names `plans`
+    /// uses.
+    pub fn new(scene: &Scene, report: &EpisodeReport, plans: &PlanLog) -> Self {
         let agents = scene
             .agents
             .iter()
@@ -229,8 +231,7 @@ impl Replay {
                 max: z.max,
             })
             .collect();
-        let plans = plans.unwrap_or_default();
-        let meta = ReplayMeta {
+        ReplayMeta {
             format: "ipgsim-replay".into(),
             version: REPLAY_VERSION,
             scene: report.scene.clone(),
@@ -249,7 +250,20 @@ impl Replay {
             statuses: plans.statuses.clone(),
             has_plans: !plans.records.is_empty(),
             state_scale: STATE_SCALE,
-        };
+        }
+    }
+}
+
+impl Replay {
+    /// The replay of a finished (or stopped) run of `scene`.
+    pub fn new(
+        scene: &Scene,
+        report: &EpisodeReport,
+        frames: FrameRecorder,
+        plans: Option<PlanLog>,
+    ) -> Self {
+        let plans = plans.unwrap_or_default();
+        let meta = ReplayMeta::new(scene, report, &plans);
         let (states, status) = frames.finish();
         Self {
             meta,
