@@ -1,6 +1,10 @@
 //! IPG speed: the reference T = 20 game solved from zero controls (median, one thread),
-//! and closed-loop episodes of the IPG hallway scenes (wall time, two threads).
-//! `cargo bench --bench ipg`
+//! closed-loop episodes of the IPG hallway scenes (wall time, two threads), and a crowd:
+//! 50 IPG agents in one hall, two counter-flowing blocks of 5 x 5 (wall time per active
+//! agent per step, two threads; collisions and goals reached).
+//! `cargo bench --bench ipg [-- crowd [N]]` (`crowd` alone runs only the crowd, N agents).
+
+use ipgsim::sim::AgentStatus;
 
 use std::time::Instant;
 
@@ -8,7 +12,85 @@ use ipgsim::Scene;
 use ipgsim::ilqr::{Settings, Workspace, solve};
 use ipgsim::ipg::reference;
 
+/// Two blocks of `n / 2` IPG agents, 1.2 m apart across and 3 m along, crossing a
+/// 24 m x 16 m hall toward each other (goals mirrored, shifted up to 1 m sideways).
+fn crowd(n: usize) -> Scene {
+    let half = n / 2;
+    let rows = (half as f64).sqrt().ceil() as usize;
+    let mut yaml = String::from(
+        "name: hall_crowd\ndt: 0.1\nmax_steps: 400\nboundary: {min: [-12, -8], max: [12, 8]}\nagents:\n",
+    );
+    for k in 0..2 * half {
+        let (side, i) = if k < half { (-1.0, k) } else { (1.0, k - half) };
+        let x = side * (6.0 + 1.2 * (i / rows) as f64);
+        let y = -6.0 + 3.0 * (i % rows) as f64 + if side > 0.0 { 0.75 } else { 0.0 };
+        // A fixed sideways shift per agent, spread over [-1, 1) m.
+        let shift = ((k * 7919) % 200) as f64 / 100.0 - 1.0;
+        let heading = if side > 0.0 {
+            std::f64::consts::PI
+        } else {
+            0.0
+        };
+        yaml.push_str(&format!(
+            "  - {{profile: ipg, start: {{position: [{x}, {y}], heading: {heading}}}, goal: {{position: [{}, {}]}}}}\n",
+            -x,
+            y + shift
+        ));
+    }
+    Scene::from_yaml(&yaml, "hall_crowd", None).expect("crowd scene")
+}
+
+fn run_crowd(n: usize, pool: &rayon::ThreadPool) {
+    let scene = crowd(n);
+    let (wall, agent_steps, sim) = pool.install(|| {
+        let mut sim = scene.simulation().unwrap();
+        let (mut wall, mut agent_steps) = (0.0, 0usize);
+        while !sim.is_done() {
+            let active = sim
+                .world()
+                .status
+                .iter()
+                .filter(|s| **s == AgentStatus::Active)
+                .count();
+            let t = Instant::now();
+            sim.step();
+            wall += t.elapsed().as_secs_f64();
+            agent_steps += active;
+        }
+        (wall, agent_steps, sim)
+    });
+    let collided: std::collections::BTreeSet<_> = sim
+        .events()
+        .iter()
+        .filter(|e| e.kind.is_collision())
+        .flat_map(|e| e.agents.iter().copied())
+        .collect();
+    let reached = sim
+        .world()
+        .status
+        .iter()
+        .filter(|s| **s == AgentStatus::Reached)
+        .count();
+    println!(
+        "crowd of {n} IPG agents in a hall: {} steps, {:.2} s wall on 2 threads, {:.2} ms per active agent per step; {reached} reached, {} collided",
+        sim.world().step,
+        wall,
+        wall * 1e3 / agent_steps.max(1) as f64,
+        collided.len()
+    );
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "crowd") {
+        let n = args.iter().find_map(|a| a.parse().ok()).unwrap_or(50);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        run_crowd(n, &pool);
+        return;
+    }
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ipg_game_T20.json");
     match std::fs::read_to_string(path) {
         Ok(text) => {
@@ -57,4 +139,5 @@ fn main() {
             secs * 1e3 / steps as f64
         );
     }
+    run_crowd(50, &pool);
 }
