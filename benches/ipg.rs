@@ -13,17 +13,23 @@ use ipgsim::ilqr::{Settings, Workspace, solve};
 use ipgsim::ipg::reference;
 
 /// Two blocks of `n / 2` IPG agents, 1.2 m apart across and 3 m along, crossing a
-/// 24 m x 16 m hall toward each other (goals mirrored, shifted up to 1 m sideways).
+/// hall (24 m x 16 m for up to 50) toward each other (goals mirrored, shifted up to 1 m sideways).
 fn crowd(n: usize) -> Scene {
     let half = n / 2;
     let rows = (half as f64).sqrt().ceil() as usize;
-    let mut yaml = String::from(
-        "name: hall_crowd\ndt: 0.1\nmax_steps: 400\nboundary: {min: [-12, -8], max: [12, 8]}\nagents:\n",
+    let (hx, hy) = (
+        (7.0 + 1.2 * (half / rows) as f64).max(12.0),
+        (1.5 * rows as f64 + 1.0).max(8.0),
+    );
+    let mut yaml = format!(
+        "name: hall_crowd\ndt: 0.1\nmax_steps: 400\nboundary: {{min: [{}, {}], max: [{hx}, {hy}]}}\nagents:\n",
+        -hx, -hy
     );
     for k in 0..2 * half {
         let (side, i) = if k < half { (-1.0, k) } else { (1.0, k - half) };
         let x = side * (6.0 + 1.2 * (i / rows) as f64);
-        let y = -6.0 + 3.0 * (i % rows) as f64 + if side > 0.0 { 0.75 } else { 0.0 };
+        let y =
+            3.0 * (i % rows) as f64 - 1.5 * (rows - 1) as f64 + if side > 0.0 { 0.75 } else { 0.0 };
         // A fixed sideways shift per agent, spread over [-1, 1) m.
         let shift = ((k * 7919) % 200) as f64 / 100.0 - 1.0;
         let heading = if side > 0.0 {

@@ -90,7 +90,8 @@ pub struct IpgConfig {
     /// Agents known not to react to others (`blind` ones: their planner says so) are
     /// imagined driving their own way: along their route to their goal at their speed
     /// (the difference from those predicted inputs weighs `NON_REACTIVE_INPUT_WEIGHT` in
-    /// the game), so giving way is the ego's alone. False
+    /// the game), so giving way is the ego's alone, and the distance kept while one is
+    /// among the players is not shrunk by `adaptive_safety`. False
     /// plays them as cooperative players, as the paper does every agent. (The safety
     /// filter still expects everyone to brake: expecting them to keep going left the ego
     /// no safe manoeuvre more often, and the fallback then drove it into them.) Not in

@@ -107,7 +107,13 @@ impl IpgPlanner {
         if self.deadlock.raised(obs.step) {
             d_safe += cfg.deadlock.raise;
         }
-        if cfg.adaptive_safety.enabled && !neighbours.is_empty() {
+        // Against an agent known not to react there is no imagined compromise to adapt:
+        // it keeps its speed, so the distance kept from it stays the full one.
+        let all_react = neighbours.iter().all(|&k| obs.others[k].reactive);
+        if cfg.adaptive_safety.enabled
+            && !neighbours.is_empty()
+            && (all_react || !cfg.predict_non_reactive)
+        {
             let slowest = agents
                 .iter()
                 .map(|a| a.x0[3].abs())

@@ -106,3 +106,37 @@ fn ipg_predicts_a_blind_agent_turning_along_its_route_round_a_corner() {
         assert!(!in_block, "predicted through the block corner at {s:?}");
     }
 }
+
+/// The d_safe the IPG agent played its first game with, next to a standing `other`.
+fn first_d_safe(other: &str, predict: bool) -> f64 {
+    let yaml = open_scene(
+        "",
+        &format!(
+            "  - {{profile: ipg, planner: {{type: ipg, predict_non_reactive: {predict}}}, start: {{position: [0, 0], heading: 0}}, goal: {{position: [8, 0]}}}}\n\
+             \x20 - {{profile: {other}, start: {{position: [2.5, 0.1], heading: 3.14159}}, goal: {{position: [-6, 0.1]}}}}\n"
+        ),
+    );
+    let mut sim = scene(&yaml).unwrap().simulation().unwrap();
+    sim.step();
+    let plan = sim.last_plan(AgentId(0)).expect("a plan");
+    plan.diagnostics
+        .iter()
+        .find(|(name, _)| *name == "d_safe")
+        .map(|(_, v)| *v)
+        .expect("a d_safe diagnostic")
+}
+
+#[test]
+fn the_distance_kept_from_an_agent_known_not_to_react_is_not_shrunk_when_slow() {
+    // Everyone stands at the start: adaptive safety shrinks d_safe for an imagined
+    // compromise with a cooperative player, but a blind agent makes none.
+    let with_blind = first_d_safe("blind", true);
+    let with_ipg = first_d_safe("ipg", true);
+    assert!(
+        with_blind > with_ipg + 0.1,
+        "blind {with_blind} vs cooperative {with_ipg}"
+    );
+    // Played as a cooperative player (the paper's way), it is shrunk the same.
+    let played = first_d_safe("blind", false);
+    assert!((played - with_ipg).abs() < 1e-12, "{played} vs {with_ipg}");
+}
