@@ -46,6 +46,7 @@ pub mod orca;
 pub mod output;
 pub mod planner;
 pub mod plugin;
+pub mod recording;
 pub mod registry;
 pub mod route;
 pub mod scene;

@@ -5,7 +5,7 @@
 const LAYERS: &[&[&str]] = &[
     &["geometry", "fsio", "builtin"],
     &["dynamics"],
-    &["agent", "map", "spatial", "steering", "ilqr"],
+    &["agent", "map", "spatial", "steering", "ilqr", "recording"],
     &["route"],
     &["planner"],
     &["plugin", "ipg"],

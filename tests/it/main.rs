@@ -20,6 +20,7 @@ mod outputs;
 mod paper_tables;
 mod perception;
 mod plugins;
+mod recordings;
 mod reference_game;
 mod replay_export;
 mod replay_outputs;

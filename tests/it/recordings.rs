@@ -1,0 +1,90 @@
+//! Recordings against simulations: an ipgsim run's own trajectory.csv read back as a
+//! recording is matched exactly by the same run (ADE 0) and not by a run with other
+//! parameters; files with bad lines are refused at their line and column.
+
+use ipgsim::Scene;
+use ipgsim::output::TrajectoryRecorder;
+use ipgsim::recording::compare::displacement_errors;
+use ipgsim::recording::{Format, Recording, RecordingError};
+
+/// `scene` run to its end: every agent's position at every step.
+fn positions(scene: &Scene, csv: Option<&std::path::Path>) -> Vec<Vec<[f64; 2]>> {
+    let mut sim = scene.simulation().unwrap();
+    let mut out: Vec<Vec<[f64; 2]>> = vec![Vec::new(); scene.agents.len()];
+    let mut rec = csv.map(|p| TrajectoryRecorder::new(p, &sim).unwrap());
+    let mut note = |sim: &ipgsim::Simulation| {
+        for (i, s) in sim.world().states.iter().enumerate() {
+            out[i].push([s.x, s.y]);
+        }
+    };
+    note(&sim);
+    sim.run(|sim| {
+        note(sim);
+        if let Some(r) = &mut rec {
+            r.record(sim).unwrap();
+        }
+    });
+    if let Some(r) = rec {
+        r.finish().unwrap();
+    }
+    out
+}
+
+#[test]
+fn a_run_read_back_as_a_recording_is_matched_by_itself_only() {
+    let scene = Scene::load("ipg_hallway").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trajectory.csv");
+    let original = positions(&scene, Some(&csv));
+    let rec = Recording::load(&csv, Recording::format_of(&csv)).unwrap();
+    assert_eq!(Recording::format_of(&csv), Format::Csv);
+    assert_eq!(rec.tracks.len(), scene.agents.len());
+    let grid = rec.resample(scene.settings.dt).unwrap();
+    assert_eq!(grid.steps(), original[0].len());
+    let same = displacement_errors(&grid, &original);
+    assert!(same.ade < 1e-9 && same.fde < 1e-9, "{same:?}");
+    // The recorded headings and speeds are the run's.
+    let s = &grid.tracks[0].states[40];
+    assert!(s.v > 0.1, "{s:?}");
+
+    // Another safety distance for the first agent: another interaction.
+    let root = crate::common::root();
+    let yaml = std::fs::read_to_string(root.join("scenarios/ipg_hallway.yaml")).unwrap();
+    let changed = yaml.replacen(
+        "    profile: ipg\n",
+        "    profile: ipg\n    planner: {type: ipg, safety_distance: 0.9}\n",
+        1,
+    );
+    assert_ne!(changed, yaml, "the first agent takes an inline planner");
+    let other =
+        Scene::from_yaml(&changed, "ipg_hallway.yaml", Some(&root.join("scenarios"))).unwrap();
+    let moved = displacement_errors(&grid, &positions(&other, None));
+    assert!(moved.ade > 0.01, "{moved:?}");
+}
+
+#[test]
+fn bad_recordings_are_refused_at_their_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.txt");
+    std::fs::write(&path, "10 1 0.0 0.0\n20 1 0.5 nan?\n").unwrap();
+    let e = Recording::load(&path, Recording::format_of(&path)).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RecordingError::Syntax {
+                line: 2,
+                column: 10,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with(&format!("{}:2:10: `y` must be a number", path.display())),
+        "{e}"
+    );
+    let missing = dir.path().join("none.csv");
+    let e = Recording::load(&missing, Format::Csv).unwrap_err();
+    assert!(e.to_string().contains("cannot read"), "{e}");
+}
