@@ -1,5 +1,5 @@
 //! Recorded trajectories (motion capture, pedestrian datasets) to compare agents with and to
-//! fit them to: reading them ([`parse`]: a documented CSV and the `frame ped_id x y` text
+//! fit them to: reading them (`parse`: a documented CSV and the `frame ped_id x y` text
 //! of the ETH/UCY pedestrian datasets, errors at file:line:column), putting them on the
 //! simulation's time grid with headings and speeds where the file has none ([`resample`]),
 //! and the displacement errors of simulated trajectories against them ([`compare`]).
