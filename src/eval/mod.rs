@@ -6,6 +6,7 @@
 //! skips the episodes already there, so a killed run resumes where it stopped.
 
 pub mod metrics;
+pub mod recorded;
 pub mod sample;
 pub mod summary;
 

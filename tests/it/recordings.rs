@@ -88,3 +88,48 @@ fn bad_recordings_are_refused_at_their_line_and_column() {
     let e = Recording::load(&missing, Format::Csv).unwrap_err();
     assert!(e.to_string().contains("cannot read"), "{e}");
 }
+
+/// Two blind agents crossing an open hall at `speed`, one turning round a box.
+fn blind_walk(speed: f64) -> Scene {
+    let planner = format!("planner: {{type: blind, speed: {speed}}}");
+    let yaml = crate::common::open_scene(
+        "obstacles:\n  - {shape: rectangle, center: [0, 0], size: [2, 2]}",
+        &format!(
+            "  - {{name: west, profile: blind, {planner}, start: {{position: [-6, 0]}}, goal: {{position: [6, 0.5]}}}}\n\
+             \x20 - {{name: east, profile: blind, {planner}, start: {{position: [5, 3]}}, goal: {{position: [-6, 3]}}}}\n"
+        ),
+    );
+    crate::common::scene(&yaml).unwrap()
+}
+
+#[test]
+fn a_scene_set_going_as_its_recording_starts_reconstructs_it() {
+    // The recording of a run; the scene replayed from its recorded first states to its
+    // recorded last positions (not the scene's goals: up to their tolerance off).
+    let scene = blind_walk(1.0);
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trajectory.csv");
+    positions(&scene, Some(&csv));
+    let grid = Recording::load(&csv, Format::Csv)
+        .unwrap()
+        .resample(scene.settings.dt)
+        .unwrap();
+    let own = ipgsim::eval::recorded::score(&scene, &grid, "trajectory.csv").unwrap();
+    // They stop within their goal tolerance (0.2 m) of the recorded last positions.
+    assert!(own.ade < 0.1 && own.fde < 0.21, "{own:?}");
+    // Slower agents are far from it.
+    let slow = ipgsim::eval::recorded::score(&blind_walk(0.7), &grid, "trajectory.csv").unwrap();
+    assert!(slow.ade > 0.3, "{slow:?}");
+    // A recording of other agents is refused, naming them.
+    let text = "time,agent,x,y\n0,ghost,0,0\n1,ghost,1,0\n0,west,0,1\n1,west,1,1\n";
+    let grid = Recording::parse_csv(text, "g.csv")
+        .unwrap()
+        .resample(0.1)
+        .unwrap();
+    let e = ipgsim::eval::recorded::score(&scene, &grid, "g.csv").unwrap_err();
+    assert!(
+        e.to_string().contains("`ghost` is no agent of the scene"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("west, east"), "{e}");
+}
