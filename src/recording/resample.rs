@@ -7,6 +7,9 @@ use crate::dynamics::State;
 
 use super::{Recording, RecordingError, Track};
 
+/// The most steps a resampled recording may span (10 million: 11.6 days at 0.1 s).
+pub const MAX_STEPS: usize = 10_000_000;
+
 /// How headings and speeds are estimated when a recording has none.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filter {
@@ -92,8 +95,16 @@ pub fn resample(rec: &Recording, dt: f64, filter: &Filter) -> Result<Resampled, 
         .iter()
         .map(|track| {
             let (first, last) = (track.samples[0].t, track.samples[track.samples.len() - 1].t);
-            let first_step = ((first - t0) / dt - EPS).ceil().max(0.0) as usize;
-            let last_step = ((last - t0) / dt + EPS).floor() as usize;
+            let (from, to) = ((first - t0) / dt - EPS, (last - t0) / dt + EPS);
+            if !(to < MAX_STEPS as f64) {
+                return Err(unusable(format!(
+                    "agent `{}` is recorded until {:.6e} s after the recording starts: more than {MAX_STEPS} steps of {dt} s",
+                    track.agent,
+                    last - t0
+                )));
+            }
+            let first_step = from.ceil().max(0.0) as usize;
+            let last_step = to.floor() as usize;
             if last_step < first_step {
                 return Err(unusable(format!(
                     "agent `{}` is recorded for {:.3} s, between two steps of {dt} s: nothing to put on the grid",

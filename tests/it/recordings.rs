@@ -133,3 +133,62 @@ fn a_scene_set_going_as_its_recording_starts_reconstructs_it() {
     );
     assert!(e.to_string().contains("west, east"), "{e}");
 }
+
+#[test]
+fn a_recording_spanning_ages_is_refused_not_allocated() {
+    let text = "time,agent,x,y\n0,a,0,0\n1e300,a,1,0\n";
+    let e = Recording::parse_csv(text, "long.csv")
+        .unwrap()
+        .resample(0.1)
+        .unwrap_err();
+    assert!(e.to_string().contains("more than 10000000 steps"), "{e}");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+    /// Arbitrary lines of plausible pieces: reading and resampling give a value or an
+    /// error, never a panic, and whatever resamples has finite states.
+    #[test]
+    fn arbitrary_recordings_never_panic(
+        lines in proptest::collection::vec(
+            proptest::collection::vec(
+                proptest::prop_oneof![
+                    proptest::strategy::Just("0".to_string()),
+                    proptest::strategy::Just("1.5".to_string()),
+                    proptest::strategy::Just("-3".to_string()),
+                    proptest::strategy::Just("1e9".to_string()),
+                    proptest::strategy::Just("a".to_string()),
+                    proptest::strategy::Just("\"q,\"".to_string()),
+                    proptest::strategy::Just("nan".to_string()),
+                    proptest::strategy::Just("".to_string()),
+                    "[ -~]{0,4}",
+                ],
+                0..7,
+            ),
+            0..12,
+        ),
+        csv in proptest::bool::ANY,
+        dt in proptest::prop_oneof![proptest::strategy::Just(0.1), proptest::strategy::Just(0.4), 1e-3..2.0f64],
+    ) {
+        let sep = if csv { "," } else { " " };
+        let mut text = if csv { "time,agent,x,y\n".to_string() } else { String::new() };
+        for l in &lines {
+            text.push_str(&l.join(sep));
+            text.push('\n');
+        }
+        let rec = if csv {
+            Recording::parse_csv(&text, "p.csv")
+        } else {
+            Recording::parse_pedestrian(&text, "p.txt", 0.04)
+        };
+        if let Ok(rec) = rec {
+            if let Ok(grid) = rec.resample(dt) {
+                for t in &grid.tracks {
+                    for s in &t.states {
+                        proptest::prop_assert!(s.x.is_finite() && s.y.is_finite() && s.theta.is_finite() && s.v.is_finite());
+                    }
+                }
+            }
+        }
+    }
+}
