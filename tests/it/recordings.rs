@@ -181,13 +181,11 @@ proptest::proptest! {
         } else {
             Recording::parse_pedestrian(&text, "p.txt", 0.04)
         };
-        if let Ok(rec) = rec {
-            if let Ok(grid) = rec.resample(dt) {
-                for t in &grid.tracks {
-                    for s in &t.states {
-                        proptest::prop_assert!(s.x.is_finite() && s.y.is_finite() && s.theta.is_finite() && s.v.is_finite());
-                    }
-                }
+        if let Ok(grid) = rec.and_then(|r| r.resample(dt)) {
+            for s in grid.tracks.iter().flat_map(|t| &t.states) {
+                proptest::prop_assert!(
+                    s.x.is_finite() && s.y.is_finite() && s.theta.is_finite() && s.v.is_finite()
+                );
             }
         }
     }
