@@ -46,18 +46,18 @@ fn crowd(n: usize) -> Scene {
     Scene::from_yaml(&yaml, "hall_crowd", None).expect("crowd scene")
 }
 
+/// How many of `sim`'s agents are in `status`.
+fn count(sim: &ipgsim::Simulation, status: AgentStatus) -> usize {
+    sim.world().status.iter().filter(|s| **s == status).count()
+}
+
 fn run_crowd(n: usize, pool: &rayon::ThreadPool) {
     let scene = crowd(n);
     let (wall, agent_steps, sim) = pool.install(|| {
         let mut sim = scene.simulation().unwrap();
         let (mut wall, mut agent_steps) = (0.0, 0usize);
         while !sim.is_done() {
-            let active = sim
-                .world()
-                .status
-                .iter()
-                .filter(|s| **s == AgentStatus::Active)
-                .count();
+            let active = count(&sim, AgentStatus::Active);
             let t = Instant::now();
             sim.step();
             wall += t.elapsed().as_secs_f64();
@@ -71,12 +71,7 @@ fn run_crowd(n: usize, pool: &rayon::ThreadPool) {
         .filter(|e| e.kind.is_collision())
         .flat_map(|e| e.agents.iter().copied())
         .collect();
-    let reached = sim
-        .world()
-        .status
-        .iter()
-        .filter(|s| **s == AgentStatus::Reached)
-        .count();
+    let reached = count(&sim, AgentStatus::Reached);
     println!(
         "crowd of {n} IPG agents in a hall: {} steps, {:.2} s wall on 2 threads, {:.2} ms per active agent per step; {reached} reached, {} collided",
         sim.world().step,

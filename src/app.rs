@@ -143,15 +143,12 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
         indicatif::ProgressBar::hidden()
     };
     let mut write_error = None;
-    let mut spool_error = None;
     sim.run(|sim| {
         bar.set_position(sim.world().step);
         if write_error.is_none() {
             write_error = rec.record(sim).err();
         }
-        if spool_error.is_none() {
-            spool_error = frames.record(sim).err();
-        }
+        frames.record(sim);
         if let Some(p) = &mut plans {
             p.record(sim);
         }
@@ -159,9 +156,6 @@ pub fn run(registry: &Registry, opts: &RunOptions) -> Result<RunResult, AppError
     bar.finish_and_clear();
     if let Some(e) = write_error {
         return Err(io(&csv_path)(e));
-    }
-    if let Some(e) = spool_error {
-        return Err(io(&out_dir)(e));
     }
     let frames = frames.finish().map_err(io(&out_dir))?;
     // Every output is written and synced under a temporary name first, then all are
@@ -474,16 +468,10 @@ pub fn eval_replays(
             let path = dir.join(format!("{}-seed{}.html", slug(&r.variant), r.seed));
             let mut frames = FrameSpool::new(&dir, &sim).map_err(io(&dir))?;
             let mut plans = PlanRecorder::new(&sim);
-            let mut spool_error = None;
             sim.run(|s| {
-                if spool_error.is_none() {
-                    spool_error = frames.record(s).err();
-                }
+                frames.record(s);
                 plans.record(s);
             });
-            if let Some(e) = spool_error {
-                return Err(io(&dir)(e));
-            }
             let frames = frames.finish().map_err(io(&dir))?;
             if sim.world().step != r.steps {
                 return Err(io(&path)(std::io::Error::other(format!(

@@ -83,12 +83,9 @@ pub fn route_keeping(map: &Map, start: Vec2, goal: Vec2, clearance: f64) -> Opti
     if segment_is_clear(map, start, goal, clearance) {
         return Some(vec![goal]);
     }
-    if let Some(grid) = Grid::fine_whole_map(map) {
-        return grid_route(map, &grid, start, goal, clearance);
-    }
-    windows(map, start, goal)
-        .into_iter()
-        .find_map(|domain| grid_route(map, &Grid::over(domain), start, goal, clearance))
+    Grid::searches(map, start, goal)
+        .iter()
+        .find_map(|grid| grid_route(map, grid, start, goal, clearance))
 }
 
 /// A* on `grid` through cells keeping `c` (m), then string pulling.

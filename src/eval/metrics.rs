@@ -59,6 +59,14 @@ impl Track {
                 .collect(),
         );
     }
+
+    /// Agent `i`'s recorded positions, one per recorded step.
+    pub fn positions(&self, i: usize) -> Vec<[f64; 2]> {
+        self.rows
+            .iter()
+            .map(|row| [row[i].position.x, row[i].position.y])
+            .collect()
+    }
 }
 
 /// One agent's result in an episode (a field of each line of `episodes.jsonl`).

@@ -3,6 +3,7 @@
 //! the recorded last positions, the recording's length) and the displacement errors of
 //! its simulation ([`score`]), for any planner the scene's agents use.
 
+use super::Track;
 use crate::recording::compare::{DisplacementErrors, displacement_errors};
 use crate::recording::{Resampled, ResampledTrack};
 use crate::scene::{Scene, SceneError};
@@ -59,6 +60,15 @@ fn labels(tracks: &[ResampledTrack]) -> String {
 /// `rec`'s grid, which must be the scene's `dt`). Every agent must be recorded from the
 /// first step. The result's agents are in the scene's order.
 pub fn recorded_scene(scene: &Scene, rec: &Resampled, source: &str) -> Result<Scene, SceneError> {
+    Ok(set_going(scene, rec, source)?.0)
+}
+
+/// [`recorded_scene`], and the scene agent of each track.
+fn set_going(
+    scene: &Scene,
+    rec: &Resampled,
+    source: &str,
+) -> Result<(Scene, Vec<usize>), SceneError> {
     if (rec.dt - scene.settings.dt).abs() > 1e-12 * scene.settings.dt {
         return Err(SceneError::unlocated(
             source,
@@ -92,7 +102,8 @@ pub fn recorded_scene(scene: &Scene, rec: &Resampled, source: &str) -> Result<Sc
         entry.goal.position = [last.x, last.y];
     }
     file.max_steps = (rec.steps().saturating_sub(1)) as u64;
-    scene.variant(&file, &format!("{}#recording", scene.source))
+    let concrete = scene.variant(&file, &format!("{}#recording", scene.source))?;
+    Ok((concrete, matched))
 }
 
 /// The displacement errors of `scene`'s agents set going as `rec` starts them (see
@@ -102,17 +113,11 @@ pub fn score(
     rec: &Resampled,
     source: &str,
 ) -> Result<DisplacementErrors, SceneError> {
-    let matched = match_agents(scene, rec, source)?;
-    let concrete = recorded_scene(scene, rec, source)?;
+    let (concrete, matched) = set_going(scene, rec, source)?;
     let mut sim = concrete.simulation()?;
-    let mut paths: Vec<Vec<[f64; 2]>> = vec![Vec::new(); concrete.agents.len()];
-    let mut note = |sim: &crate::sim::Simulation| {
-        for (p, s) in paths.iter_mut().zip(&sim.world().states) {
-            p.push([s.x, s.y]);
-        }
-    };
-    note(&sim);
-    sim.run(|s| note(s));
-    let ordered: Vec<Vec<[f64; 2]>> = matched.iter().map(|&k| paths[k].clone()).collect();
-    Ok(displacement_errors(rec, &ordered))
+    let mut track = Track::default();
+    track.record(&sim);
+    sim.run(|s| track.record(s));
+    let paths: Vec<Vec<[f64; 2]>> = matched.iter().map(|&k| track.positions(k)).collect();
+    Ok(displacement_errors(rec, &paths))
 }

@@ -81,12 +81,13 @@ impl IpgPlanner {
             u_ref: Vec::new(),
         }];
         let dt = cfg.plan_dt.unwrap_or(obs.dt);
+        let known_not_to_react = |o: &ObservedAgent| cfg.predict_non_reactive && !o.reactive;
         for (n, &k) in neighbours.iter().enumerate() {
             let o = &obs.others[k];
             // An agent known not to react drives its own way, as predicted along its
             // route: inputs so costly that giving way is the ego's alone. Others are
             // imagined with the ego's limits, shrunk when conservative.
-            let (r, u_ref, factor) = if cfg.predict_non_reactive && !o.reactive {
+            let (r, u_ref, factor) = if known_not_to_react(o) {
                 let u_ref = self.predicted_inputs(obs, o, &ego.limits, dt);
                 ([NON_REACTIVE_INPUT_WEIGHT; 2], u_ref, 1.0)
             } else {
@@ -109,10 +110,11 @@ impl IpgPlanner {
         }
         // Against an agent known not to react there is no imagined compromise to adapt:
         // it keeps its speed, so the distance kept from it stays the full one.
-        let all_react = neighbours.iter().all(|&k| obs.others[k].reactive);
         if cfg.adaptive_safety.enabled
             && !neighbours.is_empty()
-            && (all_react || !cfg.predict_non_reactive)
+            && !neighbours
+                .iter()
+                .any(|&k| known_not_to_react(&obs.others[k]))
         {
             let slowest = agents
                 .iter()

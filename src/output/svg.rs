@@ -7,7 +7,7 @@
 use std::fmt::Write;
 
 use crate::geometry::Shape;
-use crate::output::replay::{FrameSource, agent_path, block_agents, blocks, is_drawn};
+use crate::output::replay::{FrameSource, for_each_path, path_steps};
 use crate::output::{EpisodeReport, escape_markup};
 use crate::scene::Scene;
 
@@ -200,33 +200,6 @@ fn arrows(pts: &[(f64, f64)], at: &[f64], size: f64) -> String {
     d
 }
 
-/// Calls `each(i, path)` with every agent's drawn path (see [`agent_path`]), reading the
-/// frames a block of agents at a time.
-fn for_each_path(
-    frames: &dyn FrameSource,
-    mut each: impl FnMut(usize, &[(u64, f64, f64)]),
-) -> std::io::Result<()> {
-    // Per agent and frame: x, y, status, and the path's (step, x, y).
-    let block = block_agents(frames, 4 + 4 + 1 + 24);
-    let nf = frames.frames().max(1);
-    for agents in blocks(frames.agents(), block) {
-        let xs = frames.column(0, agents.clone())?;
-        let ys = frames.column(1, agents.clone())?;
-        let status = frames.status_column(agents.clone())?;
-        for (k, i) in agents.enumerate() {
-            let span = k * nf..(k + 1) * nf;
-            let path = agent_path(
-                frames.first_step(),
-                &xs[span.clone()],
-                &ys[span.clone()],
-                &status[span],
-            );
-            each(i, &path);
-        }
-    }
-    Ok(())
-}
-
 /// Renders the picture of one episode from its frames (every agent's path: where it was
 /// present, and where it was removed).
 pub fn render_svg(
@@ -318,16 +291,7 @@ pub fn render_svg(
         }
     }
     let line_w = f.len(0.06).clamp(1.5, 4.0);
-    // Frames drawn: the status columns alone tell.
-    let mut drawn = 0usize;
-    let nf = frames.frames().max(1);
-    for agents in blocks(frames.agents(), block_agents(frames, 1)) {
-        for st in frames.status_column(agents)?.chunks(nf) {
-            let n = (0..st.len()).filter(|&f| is_drawn(st, f)).count();
-            drawn += n.saturating_sub(1);
-        }
-    }
-    let total_s = drawn as f64 * dt;
+    let total_s = path_steps(frames)? as f64 * dt;
     let interval = dot_interval(total_s);
     let every = ((interval / dt).round() as u64).max(1);
     let label_rings = n <= 6;

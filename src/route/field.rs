@@ -1,6 +1,6 @@
 //! Cost-to-go fields: path lengths to one goal over a grid, and steering down them.
 
-use super::grid::{Grid, windows};
+use super::grid::Grid;
 use super::segment_is_clear;
 use crate::geometry::Vec2;
 use crate::map::Map;
@@ -25,21 +25,17 @@ impl CostToGo {
     /// a side, else over the first rectangle around `from` and `goal` (growing to the
     /// whole map) in which `from` reaches the goal.
     pub fn build(map: &Map, goal: Vec2, clearance: f64, from: Vec2) -> Self {
-        if let Some(grid) = Grid::fine_whole_map(map) {
-            return Self::over(map, grid, goal, clearance, true);
-        }
-        let mut tried = windows(map, from, goal).into_iter().peekable();
+        let mut grids = Grid::searches(map, from, goal).into_iter();
         loop {
-            let domain = tried.next().unwrap_or(map.boundary);
-            let whole = tried.peek().is_none();
-            let field = Self::over(map, Grid::over(domain), goal, clearance, whole);
-            if whole || field.distance(from).is_finite() {
+            let grid = grids.next().expect("the searches end with the whole map");
+            let field = Self::over(map, grid, goal, clearance);
+            if field.whole || field.distance(from).is_finite() {
                 return field;
             }
         }
     }
 
-    fn over(map: &Map, grid: Grid, goal: Vec2, clearance: f64, whole: bool) -> Self {
+    fn over(map: &Map, grid: Grid, goal: Vec2, clearance: f64) -> Self {
         let free: Vec<bool> = (0..grid.len())
             .map(|i| map.clear_of(grid.center(i), clearance))
             .collect();
@@ -48,23 +44,28 @@ impl CostToGo {
             false
         });
         Self {
+            whole: grid.domain == map.boundary,
             grid,
             dist,
             goal,
-            whole,
         }
+    }
+
+    /// True when `p` lies in the field's rectangle (always, for the whole map's).
+    fn inside(&self, p: Vec2) -> bool {
+        self.whole || self.grid.contains(p)
     }
 
     /// True when the field answers for an agent at `p`: it covers the whole map, or `p`
     /// lies in its rectangle and reaches the goal in it. Otherwise build a new one.
     pub fn covers(&self, p: Vec2) -> bool {
-        self.whole || (self.grid.contains(p) && self.distance(p).is_finite())
+        self.whole || self.distance(p).is_finite()
     }
 
     /// Path length from the cell of `p` to the goal (m); infinite when no way leads there
     /// (or `p` lies outside the field's rectangle).
     pub fn distance(&self, p: Vec2) -> f64 {
-        if !self.whole && !self.grid.contains(p) {
+        if !self.inside(p) {
             return f64::INFINITY;
         }
         self.dist[self.grid.index(p)]
@@ -79,9 +80,7 @@ impl CostToGo {
     /// point in the direction of the farthest route point in view, as far away as the
     /// route is long (so a quadratic goal cost pulls as hard as toward the real goal).
     pub fn steer(&self, map: &Map, p: Vec2, min_clearance: f64) -> Vec2 {
-        if segment_is_clear(map, p, self.goal, min_clearance)
-            || (!self.whole && !self.grid.contains(p))
-        {
+        if !self.inside(p) || segment_is_clear(map, p, self.goal, min_clearance) {
             return self.goal;
         }
         let grid = &self.grid;

@@ -63,7 +63,10 @@ pub(super) struct Grid {
 }
 
 impl Grid {
-    pub(super) fn new(domain: Aabb, cell: f64) -> Self {
+    /// The grid over `domain`: cells as fine as `MIN_CELL`, at most `MAX_CELLS_PER_SIDE`
+    /// a side.
+    pub(super) fn over(domain: Aabb) -> Self {
+        let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
         Self {
             domain,
             cell,
@@ -71,21 +74,19 @@ impl Grid {
             ny: (domain.height() / cell).ceil().max(1.0) as usize,
         }
     }
-    /// The grid over `domain`: cells as fine as `MIN_CELL`, at most `MAX_CELLS_PER_SIDE`
-    /// a side.
-    pub(super) fn over(domain: Aabb) -> Self {
-        let cell = (domain.width().max(domain.height()) / MAX_CELLS_PER_SIDE).max(MIN_CELL);
-        Self::new(domain, cell)
-    }
-    /// The grid over the whole map.
-    pub(super) fn whole_map(map: &Map) -> Self {
-        Self::over(map.boundary)
-    }
     /// The grid over the whole map when its cells are fine enough to search in one piece
     /// (`WHOLE_MAP_CELL`), else `None`.
     pub(super) fn fine_whole_map(map: &Map) -> Option<Self> {
-        let grid = Self::whole_map(map);
+        let grid = Self::over(map.boundary);
         (grid.cell <= WHOLE_MAP_CELL).then_some(grid)
+    }
+    /// The grids a search for a way between `a` and `b` tries in turn: the whole map's
+    /// when it is fine enough, else those over the [`windows`].
+    pub(super) fn searches(map: &Map, a: Vec2, b: Vec2) -> Vec<Self> {
+        match Self::fine_whole_map(map) {
+            Some(grid) => vec![grid],
+            None => windows(map, a, b).into_iter().map(Self::over).collect(),
+        }
     }
     /// True when `p` lies in the grid's rectangle.
     pub(super) fn contains(&self, p: Vec2) -> bool {

@@ -5,12 +5,7 @@ use crate::common;
 use ipgsim::AgentId;
 use ipgsim::sim::{EndReason, EventKind, Outcome};
 
-#[test]
-fn start_and_goal_in_one_coarse_cell_behind_a_wall() {
-    // 4 km wide map: route cells are 10 m; start and goal share a cell, a box between.
-    let yaml = "name: big\nboundary: {min: [-2000, -2000], max: [2000, 2000]}\nobstacles:\n  - {shape: rectangle, center: [5, 5], size: [2, 2]}\nagents:\n  - {profile: blind, start: {position: [1, 5]}, goal: {position: [9, 5]}}\n";
-    let mut sim = common::scene(yaml).unwrap().simulation().unwrap();
-    let end = sim.run(|_| {});
+fn assert_no_planner_error(sim: &ipgsim::Simulation) {
     assert!(
         sim.events()
             .iter()
@@ -18,6 +13,15 @@ fn start_and_goal_in_one_coarse_cell_behind_a_wall() {
         "{:?}",
         sim.events()
     );
+}
+
+#[test]
+fn start_and_goal_in_one_coarse_cell_behind_a_wall() {
+    // 4 km wide map: route cells are 10 m; start and goal share a cell, a box between.
+    let yaml = "name: big\nboundary: {min: [-2000, -2000], max: [2000, 2000]}\nobstacles:\n  - {shape: rectangle, center: [5, 5], size: [2, 2]}\nagents:\n  - {profile: blind, start: {position: [1, 5]}, goal: {position: [9, 5]}}\n";
+    let mut sim = common::scene(yaml).unwrap().simulation().unwrap();
+    let end = sim.run(|_| {});
+    assert_no_planner_error(&sim);
     assert_eq!(end, EndReason::AllDone, "{:?}", sim.events());
     assert_eq!(sim.outcome(AgentId(0)), Outcome::Reached);
 }
@@ -61,13 +65,7 @@ fn routes_round_a_wall_are_found_at_any_map_size() {
                 "{agent} on a {side} m map: {:?}",
                 sim.events()
             );
-            assert!(
-                sim.events()
-                    .iter()
-                    .all(|e| e.kind != EventKind::PlannerError),
-                "{:?}",
-                sim.events()
-            );
+            assert_no_planner_error(&sim);
         }
     }
 }

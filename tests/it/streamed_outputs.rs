@@ -20,7 +20,7 @@ fn record(scene: &Scene, dir: &Path) -> (Replay, SpooledFrames, EpisodeReport) {
     let mut spool = FrameSpool::new(dir, &sim).unwrap();
     sim.run(|sim| {
         memory.record(sim);
-        spool.record(sim).unwrap();
+        spool.record(sim);
     });
     let report = EpisodeReport::new(scene, &sim);
     let replay = Replay::new(scene, &report, memory, None);

@@ -54,11 +54,8 @@ impl Tensors {
         self.0.push((name.into(), Dtype::U32, vec![v.len()], b));
     }
     fn i32s(&mut self, name: &str, v: &[i32]) {
-        self.i32s_shaped(name, vec![v.len()], v);
-    }
-    fn i32s_shaped(&mut self, name: &str, shape: Vec<usize>, v: &[i32]) {
         let b = v.iter().flat_map(|x| x.to_le_bytes()).collect();
-        self.0.push((name.into(), Dtype::I32, shape, b));
+        self.0.push((name.into(), Dtype::I32, vec![v.len()], b));
     }
     fn u16s(&mut self, name: &str, v: &[u16]) {
         let b = v.iter().flat_map(|x| x.to_le_bytes()).collect();
@@ -191,16 +188,18 @@ pub fn write_replay(
         match data {
             Data::Bytes(b) => out.write_all(&b)?,
             Data::StatesDelta => write_states_delta(out, frames)?,
-            Data::Status => {
-                let per = (BLOCK_BYTES / a.max(1)).max(1);
-                let mut start = 0;
-                while start < f {
-                    let end = (start + per).min(f);
-                    out.write_all(&frames.status_frames(start..end)?)?;
-                    start = end;
-                }
-            }
+            Data::Status => write_status(out, frames)?,
         }
+    }
+    Ok(())
+}
+
+/// `status` U8 [F, A]: runs of whole frames.
+fn write_status(out: &mut dyn Write, frames: &dyn FrameSource) -> std::io::Result<()> {
+    let (f, a) = (frames.frames(), frames.agents());
+    let per = (BLOCK_BYTES / a.max(1)).max(1);
+    for start in (0..f).step_by(per) {
+        out.write_all(&frames.status_frames(start..(start + per).min(f))?)?;
     }
     Ok(())
 }

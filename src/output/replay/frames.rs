@@ -16,7 +16,7 @@ use super::{Replay, STATE_SCALE, status_code};
 use crate::sim::Simulation;
 
 /// The most a block read holds, in bytes (the outputs' working set beside the world).
-pub const BLOCK_BYTES: usize = 8 << 20;
+pub(super) const BLOCK_BYTES: usize = 8 << 20;
 
 /// Frames of an episode: states on the grid of [`STATE_SCALE`] and status codes
 /// ([`status_code`]) of every agent at every frame.
@@ -37,13 +37,13 @@ pub trait FrameSource {
 }
 
 /// How many agents a block of `bytes_per_value` per agent and frame may hold (at least one).
-pub fn block_agents(source: &dyn FrameSource, bytes_per_value: usize) -> usize {
+pub(super) fn block_agents(source: &dyn FrameSource, bytes_per_value: usize) -> usize {
     let per_agent = (source.frames() * bytes_per_value).max(1);
     (BLOCK_BYTES / per_agent).clamp(1, source.agents().max(1))
 }
 
 /// The blocks of agents `0..agents` of at most `block` each.
-pub fn blocks(agents: usize, block: usize) -> impl Iterator<Item = Range<usize>> {
+pub(super) fn blocks(agents: usize, block: usize) -> impl Iterator<Item = Range<usize>> {
     (0..agents)
         .step_by(block.max(1))
         .map(move |a| a..(a + block.max(1)).min(agents))
@@ -90,6 +90,9 @@ pub struct FrameSpool {
     frames: usize,
     first_step: u64,
     row: Vec<u8>,
+    /// The first write that failed: later frames are not written, and
+    /// [`FrameSpool::finish`] returns it.
+    failed: Option<std::io::Error>,
 }
 
 impl FrameSpool {
@@ -103,13 +106,21 @@ impl FrameSpool {
             frames: 0,
             first_step: sim.world().step,
             row: Vec::with_capacity(17 * agents),
+            failed: None,
         };
-        spool.record(sim)?;
-        Ok(spool)
+        spool.record(sim);
+        match spool.failed.take() {
+            Some(e) => Err(e),
+            None => Ok(spool),
+        }
     }
 
-    /// Appends the current frame.
-    pub fn record(&mut self, sim: &Simulation) -> std::io::Result<()> {
+    /// Appends the current frame (after a failed write, nothing: see
+    /// [`FrameSpool::finish`]).
+    pub fn record(&mut self, sim: &Simulation) {
+        if self.failed.is_some() {
+            return;
+        }
         let w = sim.world();
         self.row.clear();
         for (c, scale) in STATE_SCALE.iter().enumerate() {
@@ -119,13 +130,17 @@ impl FrameSpool {
             }
         }
         self.row.extend(w.status.iter().map(|s| status_code(*s)));
-        self.out.write_all(&self.row)?;
-        self.frames += 1;
-        Ok(())
+        match self.out.write_all(&self.row) {
+            Ok(()) => self.frames += 1,
+            Err(e) => self.failed = Some(e),
+        }
     }
 
-    /// The spooled frames, ready to read.
+    /// The spooled frames, ready to read, or the error of the first write that failed.
     pub fn finish(self) -> std::io::Result<SpooledFrames> {
+        if let Some(e) = self.failed {
+            return Err(e);
+        }
         let file = self.out.into_inner().map_err(|e| e.into_error())?;
         Ok(SpooledFrames {
             file,
@@ -229,24 +244,54 @@ impl FrameSource for SpooledFrames {
     }
 }
 
-/// Whether frame `f` of an agent's status column is drawn: it is present, or was removed
-/// at that frame.
-pub fn is_drawn(status: &[u8], f: usize) -> bool {
+/// Whether frame `f` of an agent's status column is on its drawn path: it is present,
+/// or was removed at that frame.
+fn is_drawn(status: &[u8], f: usize) -> bool {
     let removed = status_code(crate::sim::AgentStatus::Removed);
     status[f] != removed || f == 0 || status[f - 1] != removed
 }
 
-/// An agent's drawn path from its columns: `(step, x, y)` of every frame where
-/// it is present, and of the frame it was removed at.
-pub fn agent_path(first_step: u64, xs: &[i32], ys: &[i32], status: &[u8]) -> Vec<(u64, f64, f64)> {
-    (0..xs.len())
-        .filter(|&f| is_drawn(status, f))
-        .map(|f| {
-            (
-                first_step + f as u64,
-                xs[f] as f64 / STATE_SCALE[0],
-                ys[f] as f64 / STATE_SCALE[1],
-            )
-        })
-        .collect()
+/// Calls `each(i, path)` with every agent's drawn path, `(step, x, y)` of each frame
+/// where it is present and of the frame it was removed at, reading the frames a block of
+/// agents at a time.
+pub fn for_each_path(
+    frames: &dyn FrameSource,
+    mut each: impl FnMut(usize, &[(u64, f64, f64)]),
+) -> std::io::Result<()> {
+    // Per agent and frame: x, y, status, and the path's (step, x, y).
+    let block = block_agents(frames, 4 + 4 + 1 + 24);
+    let nf = frames.frames().max(1);
+    let mut path = Vec::new();
+    for agents in blocks(frames.agents(), block) {
+        let xs = frames.column(0, agents.clone())?;
+        let ys = frames.column(1, agents.clone())?;
+        let status = frames.status_column(agents.clone())?;
+        for (k, i) in agents.enumerate() {
+            let span = k * nf..(k + 1) * nf;
+            let (xs, ys, status) = (&xs[span.clone()], &ys[span.clone()], &status[span]);
+            path.clear();
+            path.extend((0..xs.len()).filter(|&f| is_drawn(status, f)).map(|f| {
+                (
+                    frames.first_step() + f as u64,
+                    xs[f] as f64 / STATE_SCALE[0],
+                    ys[f] as f64 / STATE_SCALE[1],
+                )
+            }));
+            each(i, &path);
+        }
+    }
+    Ok(())
+}
+
+/// The steps along every agent's drawn path, summed (the status columns alone tell).
+pub fn path_steps(frames: &dyn FrameSource) -> std::io::Result<usize> {
+    let nf = frames.frames().max(1);
+    let mut steps = 0;
+    for agents in blocks(frames.agents(), block_agents(frames, 1)) {
+        for status in frames.status_column(agents)?.chunks(nf) {
+            let drawn = (0..status.len()).filter(|&f| is_drawn(status, f)).count();
+            steps += drawn.saturating_sub(1);
+        }
+    }
+    Ok(steps)
 }

@@ -19,9 +19,7 @@ pub use container::{
     ContainerError, PLANS_FILE, plans_bytes, read_plans, read_replay, replay_bytes, write_plans,
     write_replay,
 };
-pub use frames::{
-    BLOCK_BYTES, FrameSource, FrameSpool, SpooledFrames, agent_path, block_agents, blocks, is_drawn,
-};
+pub use frames::{FrameSource, FrameSpool, SpooledFrames, for_each_path, path_steps};
 pub use html::{REPLAY_FILE, replay_from_html, replay_html, write_replay_html};
 pub use load::{LoadError, load_dir, replay_page};
 pub use record::{FrameRecorder, PlanRecorder};
