@@ -1,7 +1,11 @@
 //! The commands behind the `ipgsim` binary (feature `cli`), callable from any program.
 //! Each takes the [`Registry`] of planner types the command line built once.
 
+mod fit;
+
 use std::path::{Path, PathBuf};
+
+pub use fit::{FitCommand, FitOutcome, fit, fit_table};
 
 use crate::builtin;
 use crate::output::replay::{self, FrameSpool, PlanRecorder, ReplayMeta};
@@ -34,6 +38,12 @@ pub enum AppError {
     /// An export failed (exit code 2 for a bad option, else 1).
     #[error("{0}")]
     Export(#[from] crate::output::mcap::McapError),
+    /// A recording is unusable (exit code 2).
+    #[error("{0}")]
+    Recording(#[from] crate::recording::RecordingError),
+    /// A fit cannot run: a bad option or parameter (exit code 2).
+    #[error("{0}")]
+    Fit(#[from] crate::eval::fit::FitError),
     /// Writing outputs failed (exit code 1).
     #[error("{path}: {source}")]
     Io {
@@ -49,7 +59,10 @@ impl AppError {
     /// The process exit code for this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            AppError::BadInput(_) | AppError::Plugin(_) => 2,
+            AppError::BadInput(_)
+            | AppError::Plugin(_)
+            | AppError::Recording(_)
+            | AppError::Fit(_) => 2,
             AppError::Eval(crate::eval::EvalError::Io { .. }) => 1,
             AppError::Eval(_) => 2,
             AppError::Replay(replay::LoadError::Format { .. }) => 2,

@@ -39,6 +39,16 @@ enum Replays {
     All,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FitObjective {
+    /// Average displacement error.
+    Ade,
+    /// Final displacement error.
+    Fde,
+    /// ADE + FDE.
+    AdeFde,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Simulate one episode; writes trajectory.csv, episode.json, trajectory.svg and
@@ -118,6 +128,64 @@ enum Command {
         /// from DIR/replays/index.html.
         #[arg(long, value_enum, default_value_t = Replays::None)]
         replays: Replays,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Fit agents' parameters to a recorded interaction: the simulation starts from the
+    /// recorded first states, goals at the recorded last positions, and the parameters
+    /// that minimise the displacement error are searched (Nelder-Mead, several starts,
+    /// episodes in parallel); writes DIR/{fit.json,fit.svg,scene.yaml,profiles/AGENT.yaml}.
+    Fit {
+        /// The recording: CSV (`time,agent,x,y[,theta,v]`, e.g. a run's trajectory.csv)
+        /// or, any other extension, pedestrian text (`frame ped_id x y`, ETH/UCY).
+        recording: PathBuf,
+        /// Scene file or built-in name: the map, and the recorded agents (matched by
+        /// name, else by index) with their bodies and planners.
+        #[arg(long)]
+        scene: String,
+        /// Parameters fitted per agent, comma-separated: body (radius, v_min, v_max,
+        /// a_max, w_max) or planner ones by their path (safety_distance, deadlock.raise,
+        /// goal_weights.0, time_horizon, ...).
+        #[arg(long, value_delimiter = ',', required = true)]
+        params: Vec<String>,
+        /// Search ranges NAME=LOW:HIGH, comma-separated or repeated (default: the
+        /// profile's or planner's randomize range, else half to twice the value).
+        #[arg(long, value_delimiter = ',', value_parser = parse_bound)]
+        bounds: Vec<(String, [f64; 2])>,
+        /// Fit only these recorded agents (default: all).
+        #[arg(long, value_delimiter = ',')]
+        agents: Vec<String>,
+        /// One set of values for all fitted agents.
+        #[arg(long)]
+        shared: bool,
+        /// What to minimise.
+        #[arg(long, value_enum, default_value_t = FitObjective::Ade)]
+        objective: FitObjective,
+        /// Time alignment: compare each agent's simulation shifted by up to this many
+        /// seconds, whichever fits best (default 0: none).
+        #[arg(long, default_value_t = 0.0)]
+        align: f64,
+        /// Optimiser starts (the scene's values first, then random points in the ranges).
+        #[arg(long, default_value_t = 4)]
+        starts: usize,
+        /// Nelder-Mead iterations per start.
+        #[arg(long, default_value_t = 40)]
+        iterations: u64,
+        /// Seed of the random starts.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Skip the first stage (each agent fitted alone against the others walking as
+        /// recorded) and search in closed loop only.
+        #[arg(long)]
+        no_decouple: bool,
+        /// Seconds per frame number of a pedestrian text recording (default 0.04, the
+        /// ETH/UCY files' 25 per second).
+        #[arg(long)]
+        frame_dt: Option<f64>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -320,6 +388,62 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                 );
             }
         }
+        Command::Fit {
+            recording,
+            scene,
+            params,
+            bounds,
+            agents,
+            shared,
+            objective,
+            align,
+            starts,
+            iterations,
+            seed,
+            no_decouple,
+            frame_dt,
+            out,
+            threads,
+        } => {
+            use ipgsim::eval::fit::{FitOptions, Objective};
+            use_threads(threads)?;
+            let format = match frame_dt {
+                Some(frame_dt) if frame_dt.is_finite() && frame_dt > 0.0 => {
+                    Some(ipgsim::recording::Format::PedestrianText { frame_dt })
+                }
+                Some(v) => {
+                    anyhow::bail!("--frame-dt must be a positive number of seconds (got {v})")
+                }
+                None => None,
+            };
+            let cmd = app::FitCommand {
+                recording,
+                format,
+                scene,
+                options: FitOptions {
+                    params,
+                    bounds: bounds.into_iter().collect(),
+                    agents,
+                    shared,
+                    objective: match objective {
+                        FitObjective::Ade => Objective::Ade,
+                        FitObjective::Fde => Objective::Fde,
+                        FitObjective::AdeFde => Objective::AdeFde,
+                    },
+                    align,
+                    starts,
+                    iterations,
+                    tolerance: FitOptions::default().tolerance,
+                    seed,
+                    decouple: !no_decouple,
+                },
+                out,
+            };
+            let t0 = std::time::Instant::now();
+            let r = app::fit(registry, &cmd)?;
+            print!("{}", app::fit_table(&r.fit, &cmd.out));
+            println!("in {:.1} s", t0.elapsed().as_secs_f64());
+        }
         Command::Render {
             path,
             gif,
@@ -425,6 +549,21 @@ fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
 }
 
 /// Sets the worker thread count (`--threads`); default: all cores.
+/// `NAME=LOW:HIGH`.
+fn parse_bound(s: &str) -> Result<(String, [f64; 2]), String> {
+    let bad = || format!("expected NAME=LOW:HIGH, e.g. v_max=0.8:1.6 (got `{s}`)");
+    let (name, range) = s.split_once('=').ok_or_else(bad)?;
+    let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+    let num = |t: &str| t.trim().parse::<f64>().map_err(|_| bad());
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(format!(
+            "`{s}`: LOW and HIGH must be finite numbers, LOW <= HIGH"
+        ));
+    }
+    Ok((name.trim().to_string(), [lo, hi]))
+}
+
 fn use_threads(threads: Option<usize>) -> anyhow::Result<()> {
     if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()

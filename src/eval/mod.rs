@@ -5,6 +5,7 @@
 //! `evaluate` streams one JSON line per finished episode to `DIR/episodes.jsonl` and
 //! skips the episodes already there, so a killed run resumes where it stopped.
 
+pub mod fit;
 pub mod metrics;
 pub mod recorded;
 pub mod sample;

@@ -3,10 +3,15 @@
 //! the recorded last positions, the recording's length) and the displacement errors of
 //! its simulation ([`score`]), for any planner the scene's agents use.
 
+use std::sync::Arc;
+
 use super::Track;
+use crate::agent::AgentId;
+use crate::dynamics::{Control, Dynamics, State};
+use crate::planner::ExternalConfig;
 use crate::recording::compare::{DisplacementErrors, displacement_errors};
 use crate::recording::{Resampled, ResampledTrack};
-use crate::scene::{Scene, SceneError};
+use crate::scene::{Scene, SceneError, SceneFile};
 
 /// Which scene agent each track of `rec` is: the agent of that name, else the agent of
 /// that index; every agent is matched exactly once.
@@ -63,8 +68,8 @@ pub fn recorded_scene(scene: &Scene, rec: &Resampled, source: &str) -> Result<Sc
     Ok(set_going(scene, rec, source)?.0)
 }
 
-/// [`recorded_scene`], and the scene agent of each track.
-fn set_going(
+/// [`recorded_scene`], and the scene agent of each track (in the recording's order).
+pub fn set_going(
     scene: &Scene,
     rec: &Resampled,
     source: &str,
@@ -114,10 +119,105 @@ pub fn score(
     source: &str,
 ) -> Result<DisplacementErrors, SceneError> {
     let (concrete, matched) = set_going(scene, rec, source)?;
-    let mut sim = concrete.simulation()?;
+    Ok(displacement_errors(rec, &simulate(&concrete, &matched)?))
+}
+
+/// The positions of the scene agents `agents` at every step of a run of `scene` (step 0
+/// the start), in that order: the simulated side of a comparison with a recording.
+pub fn simulate(scene: &Scene, agents: &[usize]) -> Result<Vec<Vec<[f64; 2]>>, SceneError> {
+    let mut sim = scene.simulation()?;
     let mut track = Track::default();
     track.record(&sim);
     sim.run(|s| track.record(s));
-    let paths: Vec<Vec<[f64; 2]>> = matched.iter().map(|&k| track.positions(k)).collect();
-    Ok(displacement_errors(rec, &paths))
+    Ok(agents.iter().map(|&k| track.positions(k)).collect())
+}
+
+/// `file` with the scene agents `replayed` driven by the program (`external`), for
+/// [`simulate_replaying`].
+pub fn replaying(file: &SceneFile, replayed: &[usize]) -> SceneFile {
+    let mut file = file.clone();
+    for &k in replayed {
+        file.agents[k].planner = Some(Arc::new(ExternalConfig::default()));
+    }
+    file
+}
+
+/// [`simulate`], with the tracks `replayed[i]` (indices into `rec`) walked as recorded:
+/// their scene agents (which must be `external`, see [`replaying`]) are steered each step
+/// onto the recorded path within their limits, so that the others plan against the
+/// recorded motion. This decouples a fit: each agent's parameters can be chosen against
+/// what the others really did.
+pub fn simulate_replaying(
+    scene: &Scene,
+    agents: &[usize],
+    rec: &Resampled,
+    replayed: &[usize],
+) -> Result<Vec<Vec<[f64; 2]>>, SceneError> {
+    let mut sim = scene.simulation()?;
+    let dt = scene.settings.dt;
+    let mut track = Track::default();
+    track.record(&sim);
+    loop {
+        let step = sim.world().step as usize;
+        for &i in replayed {
+            let k = agents[i];
+            let w = sim.world();
+            let spec = &w.agents[k];
+            let control = follow(spec.dynamics, &w.states[k], &rec.tracks[i], step, dt);
+            // An agent that has left (arrived, removed) takes no control: nothing to do.
+            let _ = sim.set_control(AgentId(k), control);
+        }
+        if !sim.step() {
+            break;
+        }
+        track.record(&sim);
+    }
+    Ok(agents.iter().map(|&k| track.positions(k)).collect())
+}
+
+/// The control that puts an agent in `state` at step `step` back onto `track`: a
+/// holonomic body moves to the next recorded position; a unicycle (whose next position
+/// is already set by its heading and speed) turns and speeds up so that the step after
+/// reaches the recorded position two steps on. Limits apply in the dynamics.
+fn follow(
+    dynamics: Dynamics,
+    state: &State,
+    track: &ResampledTrack,
+    step: usize,
+    dt: f64,
+) -> Control {
+    let at = |k: usize| {
+        let j = k
+            .saturating_sub(track.first_step)
+            .min(track.states.len() - 1);
+        track.states[j]
+    };
+    match dynamics {
+        Dynamics::Holonomic => {
+            let next = at(step + 1);
+            Control::Velocity {
+                vx: (next.x - state.x) / dt,
+                vy: (next.y - state.y) / dt,
+            }
+        }
+        Dynamics::Unicycle => {
+            let (s, c) = state.theta.sin_cos();
+            let (x1, y1) = (state.x + dt * state.v * c, state.y + dt * state.v * s);
+            let target = at(step + 2);
+            let (dx, dy) = (target.x - x1, target.y - y1);
+            let d = dx.hypot(dy);
+            let (heading, speed) = if d < 1e-4 {
+                (target.theta, 0.0)
+            } else {
+                (dy.atan2(dx), d / dt)
+            };
+            let turn = (heading - state.theta + std::f64::consts::PI)
+                .rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            Control::Unicycle {
+                a: (speed - state.v) / dt,
+                w: turn / dt,
+            }
+        }
+    }
 }

@@ -50,7 +50,7 @@ const TAB20_LIGHT: [[u8; 3]; 10] = [
 
 /// Agent `i`'s colour: distinct for every agent (tab10, tab20's light shades, then hues
 /// spread by the golden angle with varying lightness).
-fn agent_rgb(i: usize) -> [u8; 3] {
+pub(super) fn agent_rgb(i: usize) -> [u8; 3] {
     match i {
         0..10 => TAB10[i],
         10..20 => TAB20_LIGHT[i - 10],
@@ -78,7 +78,7 @@ fn hsl(h: f64, s: f64, l: f64) -> [u8; 3] {
     [r, g, b].map(|v| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8)
 }
 
-fn hex(c: [u8; 3]) -> String {
+pub(super) fn hex(c: [u8; 3]) -> String {
     format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
 }
 
@@ -86,28 +86,28 @@ fn darker(c: [u8; 3]) -> [u8; 3] {
     c.map(|v| (v as f64 * 0.6).round() as u8)
 }
 
-struct Frame {
-    scale: f64,
-    x0: f64,
-    y1: f64,
-    margin: f64,
+pub(super) struct Frame {
+    pub(super) scale: f64,
+    pub(super) x0: f64,
+    pub(super) y1: f64,
+    pub(super) margin: f64,
 }
 
 impl Frame {
-    fn x(&self, x: f64) -> f64 {
+    pub(super) fn x(&self, x: f64) -> f64 {
         self.margin + (x - self.x0) * self.scale
     }
-    fn y(&self, y: f64) -> f64 {
+    pub(super) fn y(&self, y: f64) -> f64 {
         self.margin + (self.y1 - y) * self.scale
     }
-    fn len(&self, d: f64) -> f64 {
+    pub(super) fn len(&self, d: f64) -> f64 {
         d * self.scale
     }
 }
 
 /// Indices of the points of `pts` a line through them keeps within `tol` (Douglas-Peucker,
 /// first and last always kept).
-fn simplify(pts: &[(f64, f64)], tol: f64) -> Vec<usize> {
+pub(super) fn simplify(pts: &[(f64, f64)], tol: f64) -> Vec<usize> {
     let n = pts.len();
     if n <= 2 {
         return (0..n).collect();
@@ -200,49 +200,9 @@ fn arrows(pts: &[(f64, f64)], at: &[f64], size: f64) -> String {
     d
 }
 
-/// Renders the picture of one episode from its frames (every agent's path: where it was
-/// present, and where it was removed).
-pub fn render_svg(
-    scene: &Scene,
-    report: &EpisodeReport,
-    frames: &dyn FrameSource,
-) -> std::io::Result<String> {
+/// The boundary, the zones and the obstacles.
+pub(super) fn draw_map(s: &mut String, scene: &Scene, f: &Frame) {
     let b = scene.map.boundary;
-    let scale = (1100.0 / b.width())
-        .min(700.0 / b.height())
-        .clamp(4.0, 120.0);
-    let margin = 30.0;
-    let f = Frame {
-        scale,
-        x0: b.min[0],
-        y1: b.max[1],
-        margin,
-    };
-    let n = scene.agents.len();
-    let dt = report.dt.max(1e-9);
-    let width = 2.0 * margin + f.len(b.width());
-    let map_bottom = margin + f.len(b.height());
-    // Legend layout: two text lines, then the agents (name swatches flowing in rows).
-    let listed = n <= LEGEND_AGENTS;
-    let mut entries: Vec<(f64, f64, usize)> = Vec::new();
-    let (mut lx, mut ly) = (margin, map_bottom + 58.0);
-    if listed {
-        for (i, a) in scene.agents.iter().enumerate() {
-            let w = 34.0 + 7.0 * (a.spec.name.chars().count() + a.planner_type().len() + 3) as f64;
-            if lx + w > width - margin && lx > margin {
-                (lx, ly) = (margin, ly + 18.0);
-            }
-            entries.push((lx, ly, i));
-            lx += w + 12.0;
-        }
-    }
-    let height = if listed { ly + 16.0 } else { map_bottom + 56.0 };
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.1} {height:.1}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = writeln!(
         s,
         r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="#fafafa" stroke="black" stroke-width="2"/>"##,
@@ -290,6 +250,52 @@ pub fn render_svg(
             }
         }
     }
+}
+
+/// Renders the picture of one episode from its frames (every agent's path: where it was
+/// present, and where it was removed).
+pub fn render_svg(
+    scene: &Scene,
+    report: &EpisodeReport,
+    frames: &dyn FrameSource,
+) -> std::io::Result<String> {
+    let b = scene.map.boundary;
+    let scale = (1100.0 / b.width())
+        .min(700.0 / b.height())
+        .clamp(4.0, 120.0);
+    let margin = 30.0;
+    let f = Frame {
+        scale,
+        x0: b.min[0],
+        y1: b.max[1],
+        margin,
+    };
+    let n = scene.agents.len();
+    let dt = report.dt.max(1e-9);
+    let width = 2.0 * margin + f.len(b.width());
+    let map_bottom = margin + f.len(b.height());
+    // Legend layout: two text lines, then the agents (name swatches flowing in rows).
+    let listed = n <= LEGEND_AGENTS;
+    let mut entries: Vec<(f64, f64, usize)> = Vec::new();
+    let (mut lx, mut ly) = (margin, map_bottom + 58.0);
+    if listed {
+        for (i, a) in scene.agents.iter().enumerate() {
+            let w = 34.0 + 7.0 * (a.spec.name.chars().count() + a.planner_type().len() + 3) as f64;
+            if lx + w > width - margin && lx > margin {
+                (lx, ly) = (margin, ly + 18.0);
+            }
+            entries.push((lx, ly, i));
+            lx += w + 12.0;
+        }
+    }
+    let height = if listed { ly + 16.0 } else { map_bottom + 56.0 };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.1} {height:.1}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    draw_map(&mut s, scene, &f);
     let line_w = f.len(0.06).clamp(1.5, 4.0);
     let total_s = path_steps(frames)? as f64 * dt;
     let interval = dot_interval(total_s);

@@ -10,6 +10,7 @@ mod error;
 mod file;
 mod locate;
 pub(crate) mod planner_field;
+pub use planner_field::planner_from_json;
 mod profile;
 mod resolve;
 mod yaml;

@@ -16,6 +16,14 @@ pub fn planner<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<dyn PlannerConfig>
     d.deserialize_map(PlannerVisitor)
 }
 
+/// A planner configuration from JSON (`{"type": NAME, ...}`), read with the registry in
+/// scope ([`Registry::scope`]) as a scene's `planner:` is.
+pub fn planner_from_json(
+    json: serde_json::Value,
+) -> Result<Arc<dyn PlannerConfig>, serde_json::Error> {
+    planner(json)
+}
+
 /// `deserialize_with` for an optional planner field (with `#[serde(default)]`).
 pub fn planner_opt<'de, D: Deserializer<'de>>(
     d: D,

@@ -64,6 +64,20 @@ pub struct ProfileRandomize {
     pub w_max: Option<[f64; 2]>,
 }
 
+impl Profile {
+    /// The profile as YAML (a file `profile: PATH` can name); reading it back gives the
+    /// same profile.
+    pub fn to_yaml(&self) -> Result<String, SceneError> {
+        yaml::to_string(self).map_err(|message| {
+            SceneError::unlocated(
+                "profile",
+                "",
+                format!("cannot write the profile as YAML: {message}"),
+            )
+        })
+    }
+}
+
 impl ProfileRandomize {
     /// True when no range is given.
     pub fn is_empty(&self) -> bool {

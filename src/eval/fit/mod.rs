@@ -1,0 +1,575 @@
+//! Fitting agents to a recording: the parameters of the recorded agents (body and
+//! planner numbers, [`params`]) that make a closed-loop simulation from the recorded
+//! first states, bound for the recorded last positions, replay the recording best, by
+//! its displacement errors (ADE, FDE, optionally time-aligned). The search is
+//! derivative-free (Nelder-Mead from several starts, [`search`]), episodes in parallel,
+//! deterministic for a seed. Any planner with numeric parameters can be fitted, so
+//! models can be compared by how well each reconstructs the same recording.
+
+mod params;
+mod search;
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+pub use params::{BODY_PARAMETERS, BoundsFrom, Parameter};
+pub use search::{Evaluation, StartReport, StartStatus};
+
+use super::recorded::{replaying, set_going, simulate, simulate_replaying};
+use crate::recording::Resampled;
+use crate::recording::compare::{DisplacementErrors, aligned_displacement_errors};
+use crate::scene::{LimitsPatch, PerceptionPatch, Profile, Scene, SceneError};
+
+/// What a fit minimises (m).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// The average displacement error over every recorded (agent, step).
+    #[default]
+    Ade,
+    /// The mean final displacement error.
+    Fde,
+    /// ADE + FDE.
+    AdeFde,
+}
+
+impl Objective {
+    /// The objective's value for `e`.
+    pub fn of(self, e: &DisplacementErrors) -> f64 {
+        match self {
+            Objective::Ade => e.ade,
+            Objective::Fde => e.fde,
+            Objective::AdeFde => e.ade + e.fde,
+        }
+    }
+
+    /// The objective's value for agent `i` of `e` alone.
+    pub fn of_agent(self, e: &DisplacementErrors, i: usize) -> f64 {
+        let Some(a) = e.agents.get(i) else {
+            return f64::NAN;
+        };
+        match self {
+            Objective::Ade => a.ade,
+            Objective::Fde => a.fde,
+            Objective::AdeFde => a.ade + a.fde,
+        }
+    }
+}
+
+/// How to fit. `Default` fits nothing until `params` names something.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// The parameters fitted for each agent (see [`BODY_PARAMETERS`]; planner ones by
+    /// their path in the planner's configuration, e.g. `safety_distance`,
+    /// `deadlock.raise`, `goal_weights.0`). Default: none.
+    pub params: Vec<String>,
+    /// Search ranges `[low, high]` by parameter name; a parameter without one is
+    /// searched over its planner's or profile's `randomize` range, else from half to
+    /// twice its value. Default: none.
+    pub bounds: BTreeMap<String, [f64; 2]>,
+    /// The recorded agents fitted (by label); the others keep their scene parameters.
+    /// Default: empty, meaning all.
+    pub agents: Vec<String>,
+    /// One set of values for all fitted agents instead of one per agent. Default: false.
+    pub shared: bool,
+    /// What is minimised. Default: ADE.
+    pub objective: Objective,
+    /// Time alignment (s): each agent's simulation may be shifted by up to this much
+    /// when it is compared ([`aligned_displacement_errors`]). Default: 0 (none).
+    pub align: f64,
+    /// Number of starts: the scene's values, then points drawn uniformly in the ranges.
+    /// Default: 4.
+    pub starts: usize,
+    /// Nelder-Mead iterations per start (each simulates one to `n + 1` episodes).
+    /// Default: 40.
+    pub iterations: u64,
+    /// A start stops when its simplex's costs have a standard deviation below this (m).
+    /// Default: 0.002.
+    pub tolerance: f64,
+    /// Seed of the random starts. Default: 0.
+    pub seed: u64,
+    /// First fit each agent alone, the others walking as recorded (cheaper episodes,
+    /// one agent's parameters at a time), then all together in closed loop from there.
+    /// Default: true.
+    pub decouple: bool,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            params: Vec::new(),
+            bounds: BTreeMap::new(),
+            agents: Vec::new(),
+            shared: false,
+            objective: Objective::Ade,
+            align: 0.0,
+            starts: 4,
+            iterations: 40,
+            tolerance: 0.002,
+            seed: 0,
+            decouple: true,
+        }
+    }
+}
+
+impl FitOptions {
+    /// Checks the options on their own: at least one parameter, no parameter twice,
+    /// bounds finite with low <= high, `starts` in 1..=1000, `iterations` at most
+    /// 100000, `align` and `tolerance` finite and >= 0.
+    pub fn validate(&self) -> Result<(), FitError> {
+        let refuse = |option: &'static str, message: String| FitError::Option { option, message };
+        if self.params.is_empty() {
+            return Err(refuse(
+                "params",
+                format!(
+                    "name at least one parameter to fit (body: {}; or a planner parameter by its path, e.g. safety_distance)",
+                    BODY_PARAMETERS.join(", ")
+                ),
+            ));
+        }
+        for (i, p) in self.params.iter().enumerate() {
+            if p.trim().is_empty() {
+                return Err(refuse("params", "a parameter name is empty".into()));
+            }
+            if self.params[..i].contains(p) {
+                return Err(refuse("params", format!("`{p}` is named twice")));
+            }
+        }
+        for (name, [lo, hi]) in &self.bounds {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(refuse(
+                    "bounds",
+                    format!("`{name}`: need two finite numbers, low <= high (got {lo}:{hi})"),
+                ));
+            }
+            if !self.params.contains(name) {
+                return Err(refuse(
+                    "bounds",
+                    format!(
+                        "`{name}` has a range but is not fitted (params: {})",
+                        self.params.join(", ")
+                    ),
+                ));
+            }
+        }
+        if !(1..=1000).contains(&self.starts) {
+            return Err(refuse(
+                "starts",
+                format!("must be in 1..=1000 (got {})", self.starts),
+            ));
+        }
+        if self.iterations > 100_000 {
+            return Err(refuse(
+                "iterations",
+                format!("must be at most 100000 (got {})", self.iterations),
+            ));
+        }
+        for (option, v) in [("align", self.align), ("tolerance", self.tolerance)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(refuse(option, format!("must be finite and >= 0 (got {v})")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why a fit could not run. (A search that did not converge is not an error: see
+/// [`StartStatus`].)
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    /// The scene, or the recording against it.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// An option is out of range.
+    #[error("fit option `{option}`: {message}")]
+    Option {
+        /// The option's name.
+        option: &'static str,
+        /// What is wrong, and what is allowed.
+        message: String,
+    },
+    /// A parameter cannot be fitted for an agent.
+    #[error("recorded agent `{agent}`: {message}")]
+    Parameter {
+        /// The recorded agent's label (or scene agent's name).
+        agent: String,
+        /// What is wrong, and what is allowed.
+        message: String,
+    },
+}
+
+/// A fitted parameter: where it started, its range, where it ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FittedParameter {
+    /// The parameter.
+    #[serde(flatten)]
+    pub parameter: Parameter,
+    /// The fitted value.
+    pub fitted: f64,
+}
+
+/// What a fit did, as `fit.json` holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// The recording's source.
+    pub recording: String,
+    /// The scene's source.
+    pub scene: String,
+    /// What was minimised.
+    pub objective: Objective,
+    /// The time alignment allowed (s).
+    pub align_s: f64,
+    /// Whether one set of values served all fitted agents.
+    pub shared: bool,
+    /// The seed of the random starts.
+    pub seed: u64,
+    /// Every fitted parameter of every fitted agent.
+    pub parameters: Vec<FittedParameter>,
+    /// The objective with the scene's values and with the fitted ones (m).
+    pub cost_before: f64,
+    /// See `cost_before`.
+    pub cost_after: f64,
+    /// The displacement errors with the scene's values.
+    pub before: DisplacementErrors,
+    /// The displacement errors with the fitted values.
+    pub after: DisplacementErrors,
+    /// Episodes simulated (distinct points, both stages).
+    pub evaluations: usize,
+    /// Stage 1, per fitted agent: its own variables against the others walking as
+    /// recorded (empty when `shared`, with one agent, or with `decouple` off).
+    pub decoupled: Vec<DecoupledFit>,
+    /// The index of the closed-loop start whose best point was taken.
+    pub best_start: usize,
+    /// Stage 2, closed loop: each start's search (points as parameter values, in
+    /// `variables` order; after stage 1 a single start, at stage 1's values or, when
+    /// they do worse in closed loop, the scene's).
+    pub starts: Vec<StartReport>,
+    /// The searched variables' names (`agent:parameter`, or `parameter` when shared): the
+    /// order of every point's values.
+    pub variables: Vec<String>,
+    /// Every simulated point in the order first evaluated.
+    pub history: Vec<Evaluation>,
+}
+
+/// Stage 1 of a fit for one agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DecoupledFit {
+    /// The recorded agent.
+    pub agent: String,
+    /// Its variables (the order of its points' values).
+    pub variables: Vec<String>,
+    /// Its own objective with the scene's values (others walking as recorded).
+    pub cost_before: f64,
+    /// The same with stage 1's best values.
+    pub cost_after: f64,
+    /// The start whose best point was taken.
+    pub best_start: usize,
+    /// Each start's search.
+    pub starts: Vec<StartReport>,
+}
+
+/// The start with the lowest cost (the first of equals).
+fn best_of(starts: &[StartReport]) -> usize {
+    (0..starts.len())
+        .min_by(|&a, &b| starts[a].cost.total_cmp(&starts[b].cost))
+        .unwrap_or(0)
+}
+
+/// A finished fit: its report, the fitted concrete scene and the trajectories before and
+/// after (positions per step, in the recording's agent order).
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// What was done and found.
+    pub report: FitReport,
+    /// The recorded scene with the fitted values written into its agents.
+    pub scene: Scene,
+    /// The scene agent of each recorded track.
+    pub agents: Vec<usize>,
+    /// Simulated positions with the scene's values.
+    pub before: Vec<Vec<[f64; 2]>>,
+    /// Simulated positions with the fitted values.
+    pub after: Vec<Vec<[f64; 2]>>,
+}
+
+/// One searched variable: the (scene agent, parameter) pairs it sets (one, or every
+/// fitted agent's when shared).
+struct Variable {
+    name: String,
+    targets: Vec<(usize, Parameter)>,
+}
+
+impl Variable {
+    fn bounds(&self) -> [f64; 2] {
+        self.targets[0].1.bounds
+    }
+    fn value(&self, u: f64) -> f64 {
+        let [lo, hi] = self.bounds();
+        lo + (hi - lo) * u.clamp(0.0, 1.0)
+    }
+    fn unit(&self, x: f64) -> f64 {
+        let [lo, hi] = self.bounds();
+        if hi > lo {
+            ((x - lo) / (hi - lo)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        }
+    }
+}
+
+/// Fits `options.params` of the agents of `scene` to the recording `rec` (on the
+/// scene's `dt`; `source` names it in messages): see the module documentation.
+pub fn fit(
+    scene: &Scene,
+    rec: &Resampled,
+    source: &str,
+    options: &FitOptions,
+) -> Result<Fit, FitError> {
+    options.validate()?;
+    let (base, matched) = set_going(scene, rec, source)?;
+    let labels: Vec<&str> = rec.tracks.iter().map(|t| t.agent.as_str()).collect();
+    for a in &options.agents {
+        if !labels.contains(&a.as_str()) {
+            return Err(FitError::Option {
+                option: "agents",
+                message: format!(
+                    "`{a}` is no recorded agent; the recording has {}",
+                    labels.join(", ")
+                ),
+            });
+        }
+    }
+    let fitted: Vec<(usize, &str)> = matched
+        .iter()
+        .zip(&labels)
+        .filter(|(_, l)| options.agents.is_empty() || options.agents.iter().any(|a| a == *l))
+        .map(|(&k, &l)| (k, l))
+        .collect();
+    let mut variables: Vec<Variable> = Vec::new();
+    for name in &options.params {
+        let given = options.bounds.get(name).copied();
+        let mut targets = Vec::new();
+        for &(k, label) in &fitted {
+            let p = params::resolve(&base, &base.agents[k], label, name, given)?;
+            targets.push((k, p));
+        }
+        if options.shared {
+            variables.push(Variable {
+                name: name.clone(),
+                targets,
+            });
+        } else {
+            for t in targets {
+                variables.push(Variable {
+                    name: format!("{}:{name}", t.1.agent),
+                    targets: vec![t],
+                });
+            }
+        }
+    }
+    let max_shift = (options.align / base.settings.dt).round() as usize;
+    // Every (scene agent, parameter) target and the variable setting it.
+    let targets: Vec<(usize, &Parameter)> = variables
+        .iter()
+        .flat_map(|v| v.targets.iter().map(|(k, p)| (*k, p)))
+        .collect();
+    // One episode: `values` per variable; the tracks `replayed` walked as recorded.
+    let run =
+        |values: &[f64], replayed: &[usize]| -> Result<(Scene, Vec<Vec<[f64; 2]>>), FitError> {
+            let replayed_agents: Vec<usize> = replayed.iter().map(|&i| matched[i]).collect();
+            let mut file = replaying(&base.file, &replayed_agents);
+            let expanded: Vec<f64> = variables
+                .iter()
+                .zip(values)
+                .flat_map(|(v, &x)| std::iter::repeat_n(x, v.targets.len()))
+                .collect();
+            params::apply(&base, &mut file, &targets, &expanded)?;
+            let concrete = base.variant(&file, &format!("{}#fit", base.source))?;
+            let paths = if replayed.is_empty() {
+                simulate(&concrete, &matched)?
+            } else {
+                simulate_replaying(&concrete, &matched, rec, replayed)?
+            };
+            Ok((concrete, paths))
+        };
+    let score = |paths: &[Vec<[f64; 2]>]| aligned_displacement_errors(rec, paths, max_shift);
+    let to_values =
+        |u: &[f64]| -> Vec<f64> { variables.iter().zip(u).map(|(v, &x)| v.value(x)).collect() };
+    let initial: Vec<f64> = variables.iter().map(|v| v.targets[0].1.initial).collect();
+    let initial_unit: Vec<f64> = variables
+        .iter()
+        .zip(&initial)
+        .map(|(v, &x)| v.unit(x))
+        .collect();
+    let before = simulate(&base, &matched)?;
+    let before_errors = score(&before);
+
+    // Stage 1 (decoupled): each fitted agent alone against the others walking as
+    // recorded, over its own variables.
+    let decouple = options.decouple && !options.shared && rec.tracks.len() > 1;
+    let mut decoupled = Vec::new();
+    let mut evaluations = 0;
+    let mut first = initial_unit.clone();
+    if decouple {
+        for &(k, label) in &fitted {
+            let i = matched.iter().position(|&m| m == k).unwrap_or(0);
+            let own: Vec<usize> = (0..variables.len())
+                .filter(|&v| variables[v].targets[0].0 == k)
+                .collect();
+            let others: Vec<usize> = (0..rec.tracks.len()).filter(|&j| j != i).collect();
+            let at = |u: &[f64]| {
+                let mut full = initial_unit.clone();
+                for (&v, &x) in own.iter().zip(u) {
+                    full[v] = x;
+                }
+                full
+            };
+            let objective = |u: &[f64]| -> f64 {
+                match run(&to_values(&at(u)), &others) {
+                    Ok((_, paths)) => options.objective.of_agent(&score(&paths), i),
+                    Err(_) => search::FAILED_COST,
+                }
+            };
+            let own_first: Vec<f64> = own.iter().map(|&v| initial_unit[v]).collect();
+            let (mut starts, cache) = search::run(&search::Search {
+                objective: &objective,
+                firsts: vec![own_first.clone()],
+                random: options.starts - 1,
+                iterations: options.iterations,
+                tolerance: options.tolerance,
+                seed: options.seed ^ (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+            });
+            let best = best_of(&starts);
+            for (&v, &x) in own.iter().zip(&starts[best].best) {
+                first[v] = x;
+            }
+            evaluations += cache.into_points().len();
+            let own_values = |u: &[f64]| -> Vec<f64> {
+                own.iter()
+                    .zip(u)
+                    .map(|(&v, &x)| variables[v].value(x))
+                    .collect()
+            };
+            let cost_before = objective(&own_first);
+            for s in &mut starts {
+                s.initial = own_values(&s.initial);
+                s.best = own_values(&s.best);
+            }
+            decoupled.push(DecoupledFit {
+                agent: label.to_string(),
+                variables: own.iter().map(|&v| variables[v].name.clone()).collect(),
+                cost_before,
+                cost_after: starts[best].cost,
+                best_start: best,
+                starts,
+            });
+        }
+    }
+
+    // Stage 2 (closed loop): everybody simulated, every variable.
+    let objective = |u: &[f64]| -> f64 {
+        match run(&to_values(u), &[]) {
+            Ok((_, paths)) => options.objective.of(&score(&paths)),
+            Err(_) => search::FAILED_COST,
+        }
+    };
+    let (firsts, random) = if decouple {
+        // One closed-loop start: stage 1's values, unless the scene's do better.
+        let (a, b) = rayon::join(|| objective(&first), || objective(&initial_unit));
+        (vec![if a <= b { first } else { initial_unit.clone() }], 0)
+    } else {
+        (vec![initial_unit.clone()], options.starts - 1)
+    };
+    let (mut starts, cache) = search::run(&search::Search {
+        objective: &objective,
+        firsts,
+        random,
+        iterations: options.iterations,
+        tolerance: options.tolerance,
+        seed: options.seed,
+    });
+    let best_start = best_of(&starts);
+    let best_values = to_values(&starts[best_start].best);
+    let (scene_after, after) = run(&best_values, &[])?;
+    let after_errors = score(&after);
+    for s in &mut starts {
+        s.initial = to_values(&s.initial);
+        s.best = to_values(&s.best);
+    }
+    let history: Vec<Evaluation> = cache
+        .into_points()
+        .into_iter()
+        .map(|(u, cost)| Evaluation {
+            values: to_values(&u),
+            cost,
+        })
+        .collect();
+    evaluations += history.len();
+    let parameters = variables
+        .iter()
+        .zip(&best_values)
+        .flat_map(|(v, &x)| {
+            v.targets.iter().map(move |(_, p)| FittedParameter {
+                parameter: p.clone(),
+                fitted: if p.integer { x.round() } else { x },
+            })
+        })
+        .collect();
+    let report = FitReport {
+        recording: source.to_string(),
+        scene: scene.source.clone(),
+        objective: options.objective,
+        align_s: max_shift as f64 * base.settings.dt,
+        shared: options.shared,
+        seed: options.seed,
+        parameters,
+        cost_before: options.objective.of(&before_errors),
+        cost_after: options.objective.of(&after_errors),
+        before: before_errors,
+        after: after_errors,
+        evaluations,
+        decoupled,
+        best_start,
+        starts,
+        variables: variables.iter().map(|v| v.name.clone()).collect(),
+        history,
+    };
+    Ok(Fit {
+        report,
+        scene: scene_after,
+        agents: matched,
+        before,
+        after,
+    })
+}
+
+/// Scene agent `k` of `scene` as an agent profile: its body, limits, senses and
+/// planner, as a fit leaves them (write it with [`Profile::to_yaml`]).
+pub fn agent_profile(scene: &Scene, k: usize, description: String) -> Profile {
+    let a = &scene.agents[k];
+    let l = &a.spec.limits;
+    let p = &a.spec.perception;
+    Profile {
+        description: Some(description),
+        radius: a.spec.radius,
+        dynamics: a.spec.dynamics,
+        limits: LimitsPatch {
+            v_min: Some(l.v_min),
+            v_max: Some(l.v_max),
+            a_max: Some(l.a_max),
+            w_max: Some(l.w_max),
+        },
+        goal_tolerance: a.spec.goal.tolerance,
+        perception: Some(PerceptionPatch {
+            range: Some(p.range),
+            line_of_sight: Some(p.line_of_sight),
+            rear_occlusion: Some(p.rear_occlusion),
+            behind_radius: Some(p.behind_radius),
+        }),
+        planner: a.planner.clone(),
+        randomize: Default::default(),
+    }
+}
+
+#[cfg(test)]
+mod tests;

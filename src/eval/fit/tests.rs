@@ -1,0 +1,2 @@
+//! Unit tests of the fit's options and parameter addressing; recovery of known
+//! parameters is in tests/it/fitting.rs.
