@@ -17,9 +17,14 @@ pub struct Filter {
     /// divided by its length; one-sided at a track's ends. Smooths the jitter of
     /// tracked positions. Default 0.4 s (at least one step each side).
     pub window: f64,
-    /// Below this speed (m/s) the heading is held from the nearest step that moved
-    /// faster (a standing agent's heading is not measured). Default 0.05 m/s.
+    /// Below this speed (m/s) the agent is taken as standing: speed 0, heading held
+    /// from the nearest step that moved (a standing agent's heading is not measured).
+    /// Default 0.05 m/s.
     pub still_speed: f64,
+    /// A step also stands when its window's displacement is shorter than this (m), so
+    /// that tracking noise of a few centimetres neither turns nor moves a standing
+    /// agent (one-sided windows at a track's ends are half as long). Default 0.05 m.
+    pub still_distance: f64,
 }
 
 impl Default for Filter {
@@ -27,6 +32,7 @@ impl Default for Filter {
         Self {
             window: 0.4,
             still_speed: 0.05,
+            still_distance: 0.05,
         }
     }
 }
@@ -160,8 +166,8 @@ fn track_states(track: &Track, times: &[f64], dt: f64, filter: &Filter) -> Vec<S
     states
 }
 
-/// Headings and speeds from positions: windowed central differences, headings held
-/// through standstill.
+/// Headings and speeds from positions: windowed central differences; standing steps
+/// (slow, or too short a displacement) get speed 0 and the heading held through them.
 fn estimate_motion(states: &mut [State], dt: f64, filter: &Filter) {
     let n = states.len();
     let h = ((0.5 * filter.window / dt).round() as usize).max(1);
@@ -173,11 +179,14 @@ fn estimate_motion(states: &mut [State], dt: f64, filter: &Filter) {
         }
         let span = (hi - lo) as f64 * dt;
         let (dx, dy) = (states[hi].x - states[lo].x, states[hi].y - states[lo].y);
-        let speed = dx.hypot(dy) / span;
-        states[k].v = speed;
-        if speed >= filter.still_speed {
+        let distance = dx.hypot(dy);
+        let speed = distance / span;
+        if speed >= filter.still_speed && distance >= filter.still_distance {
+            states[k].v = speed;
             states[k].theta = dy.atan2(dx);
             moving[k] = true;
+        } else {
+            states[k].v = 0.0;
         }
     }
     // Hold headings through standstill: forward from the last moving step, and before the

@@ -7,6 +7,7 @@ mod cli;
 mod determinism;
 mod documentation;
 mod evaluation;
+mod fitting;
 mod giving_way;
 mod hard_constraints;
 mod hostile_input;

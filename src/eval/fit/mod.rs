@@ -85,7 +85,7 @@ pub struct FitOptions {
     /// Default: 40.
     pub iterations: u64,
     /// A start stops when its simplex's costs have a standard deviation below this (m).
-    /// Default: 0.002.
+    /// Default: 0.0001 (0.1 mm).
     pub tolerance: f64,
     /// Seed of the random starts. Default: 0.
     pub seed: u64,
@@ -106,7 +106,7 @@ impl Default for FitOptions {
             align: 0.0,
             starts: 4,
             iterations: 40,
-            tolerance: 0.002,
+            tolerance: 1e-4,
             seed: 0,
             decouple: true,
         }
@@ -443,7 +443,7 @@ pub fn fit(
             for (&v, &x) in own.iter().zip(&starts[best].best) {
                 first[v] = x;
             }
-            evaluations += cache.into_points().len();
+            evaluations += cache.len();
             let own_values = |u: &[f64]| -> Vec<f64> {
                 own.iter()
                     .zip(u)
@@ -480,7 +480,7 @@ pub fn fit(
     } else {
         (vec![initial_unit.clone()], options.starts - 1)
     };
-    let (mut starts, cache) = search::run(&search::Search {
+    let (mut starts, points) = search::run(&search::Search {
         objective: &objective,
         firsts,
         random,
@@ -496,8 +496,7 @@ pub fn fit(
         s.initial = to_values(&s.initial);
         s.best = to_values(&s.best);
     }
-    let history: Vec<Evaluation> = cache
-        .into_points()
+    let history: Vec<Evaluation> = points
         .into_iter()
         .map(|(u, cost)| Evaluation {
             values: to_values(&u),

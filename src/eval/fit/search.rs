@@ -80,27 +80,22 @@ pub(super) struct Search<'a> {
     pub seed: u64,
 }
 
-/// Every point evaluated, in first-evaluation order, keyed by its bits.
+/// Every point evaluated, keyed by its bits.
 #[derive(Default)]
-pub(super) struct Cache {
-    values: Mutex<(HashMap<Vec<u64>, f64>, Vec<(Vec<f64>, f64)>)>,
+struct Cache {
+    values: Mutex<HashMap<Vec<u64>, f64>>,
+}
+
+fn key(u: &[f64]) -> Vec<u64> {
+    u.iter().map(|x| x.to_bits()).collect()
 }
 
 impl Cache {
     fn get(&self, u: &[f64]) -> Option<f64> {
-        let key: Vec<u64> = u.iter().map(|x| x.to_bits()).collect();
-        self.values.lock().unwrap().0.get(&key).copied()
+        self.values.lock().unwrap().get(&key(u)).copied()
     }
     fn put(&self, u: &[f64], cost: f64) {
-        let key: Vec<u64> = u.iter().map(|x| x.to_bits()).collect();
-        let mut g = self.values.lock().unwrap();
-        if g.0.insert(key, cost).is_none() {
-            g.1.push((u.to_vec(), cost));
-        }
-    }
-    /// The points evaluated and their costs.
-    pub fn into_points(self) -> Vec<(Vec<f64>, f64)> {
-        self.values.into_inner().unwrap().1
+        self.values.lock().unwrap().insert(key(u), cost);
     }
 }
 
@@ -120,6 +115,8 @@ fn clamp_box(u: &[f64]) -> (Vec<f64>, f64) {
 struct Problem<'a> {
     search: &'a Search<'a>,
     cache: &'a Cache,
+    /// The points (inside the box) this start asked for, in order, with their costs.
+    asked: Mutex<Vec<(Vec<f64>, f64)>>,
 }
 
 impl Problem<'_> {
@@ -134,6 +131,7 @@ impl Problem<'_> {
                 c
             }
         };
+        self.asked.lock().unwrap().push((inside, base));
         base + OUTSIDE_PENALTY * outside
     }
 }
@@ -162,9 +160,10 @@ fn simplex(x: &[f64], edge: f64) -> Vec<Vec<f64>> {
     out
 }
 
-/// Runs the search: one report per start (unit-box points), and the cache of every
-/// point evaluated.
-pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Cache) {
+/// Runs the search: one report per start (unit-box points), and every distinct point
+/// simulated (inside the box) with its cost, in the order the starts asked for them
+/// (start by start: the same whatever the threads did).
+pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Vec<(Vec<f64>, f64)>) {
     let n = search.firsts.first().map_or(0, Vec::len);
     let mut rng = ChaCha8Rng::seed_from_u64(search.seed);
     let mut firsts = search.firsts.clone();
@@ -173,21 +172,22 @@ pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Cache) {
     }
     let cache = Cache::default();
     let warmup = search.iterations.min(WARMUP_ITERATIONS);
-    let mut reports: Vec<StartReport> = firsts
+    let (mut reports, mut asked): (Vec<StartReport>, Vec<Vec<(Vec<f64>, f64)>>) = firsts
         .par_iter()
         .map(|first| one_start(search, &cache, first, SIMPLEX_EDGE, warmup))
-        .collect();
+        .unzip();
     if search.iterations > warmup {
         let mut order: Vec<usize> = (0..reports.len()).collect();
         order.sort_by(|&a, &b| reports[a].cost.total_cmp(&reports[b].cost));
         order.truncate(reports.len().div_ceil(2));
         order.sort_unstable();
         let rest = search.iterations - warmup;
-        let more: Vec<StartReport> = order
+        let more: Vec<(StartReport, Vec<(Vec<f64>, f64)>)> = order
             .par_iter()
             .map(|&i| one_start(search, &cache, &reports[i].best, SIMPLEX_EDGE / 2.0, rest))
             .collect();
-        for (&i, m) in order.iter().zip(more) {
+        for (&i, (m, points)) in order.iter().zip(more) {
+            asked[i].extend(points);
             let r = &mut reports[i];
             r.iterations += m.iterations;
             r.best_costs.extend(m.best_costs);
@@ -198,7 +198,13 @@ pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Cache) {
             }
         }
     }
-    (reports, cache)
+    let mut seen = std::collections::HashSet::new();
+    let points = asked
+        .into_iter()
+        .flatten()
+        .filter(|(u, _)| seen.insert(key(u)))
+        .collect();
+    (reports, points)
 }
 
 fn one_start(
@@ -207,13 +213,21 @@ fn one_start(
     first: &[f64],
     edge: f64,
     iterations: u64,
-) -> StartReport {
-    let problem = Problem { search, cache };
+) -> (StartReport, Vec<(Vec<f64>, f64)>) {
+    let problem = Problem {
+        search,
+        cache,
+        asked: Mutex::new(Vec::new()),
+    };
     let vertices = simplex(first, edge);
     // The first simplex in parallel (argmin evaluates it one vertex at a time; it then
     // finds every value in the cache).
     vertices.par_iter().for_each(|v| {
-        problem.cost_at(v);
+        let (inside, _) = clamp_box(v);
+        if cache.get(&inside).is_none() {
+            let c = (search.objective)(&inside);
+            cache.put(&inside, if c.is_finite() { c } else { FAILED_COST });
+        }
     });
     let best_first = vertices
         .iter()
@@ -229,7 +243,8 @@ fn one_start(
         best_costs: vec![best_first],
     };
     let Ok(solver) = solver else {
-        return fallback(0);
+        let r = fallback(0);
+        return (r, problem.asked.into_inner().unwrap());
     };
     let best_costs = Mutex::new(vec![best_first]);
     let observed = Observed {
@@ -240,7 +255,8 @@ fn one_start(
         .configure(|state| state.max_iters(iterations))
         .run();
     let Ok(result) = result else {
-        return fallback(0);
+        let r = fallback(0);
+        return (r, problem.asked.into_inner().unwrap());
     };
     let state = result.state();
     let best = state
@@ -252,14 +268,15 @@ fn one_start(
         TerminationStatus::Terminated(TerminationReason::SolverConverged) => StartStatus::Converged,
         _ => StartStatus::IterationLimit,
     };
-    StartReport {
+    let report = StartReport {
         initial: first.to_vec(),
         cost: problem.cost_at(&best),
         best,
         iterations: state.get_iter(),
         status,
         best_costs: best_costs.into_inner().unwrap(),
-    }
+    };
+    (report, problem.asked.into_inner().unwrap())
 }
 
 /// The problem, noting the best cost so far after each cost asked for.
