@@ -467,6 +467,7 @@ pub fn eval_replays(
     };
     let scene = load_scene(&registry, Some(&opts.scene), None, opts.steps)?;
     let specs = crate::eval::variants(opts);
+    let replayed = crate::eval::recorded::Replayed::of(&scene, opts).map_err(AppError::Eval)?;
     let dir = opts.out.join(REPLAYS_DIR);
     std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let pages: Vec<PathBuf> = kept
@@ -476,7 +477,10 @@ pub fn eval_replays(
                 .iter()
                 .find(|s| s.label() == r.variant)
                 .expect("records are of these variants");
-            let concrete = crate::eval::episode_scene(&scene, spec, r.seed)?;
+            let concrete = match &replayed {
+                Some(rec) => rec.episode_scene(&scene, spec, r.seed)?,
+                None => crate::eval::episode_scene(&scene, spec, r.seed)?,
+            };
             let mut sim = concrete.simulation()?;
             let path = dir.join(format!("{}-seed{}.html", slug(&r.variant), r.seed));
             let mut frames = FrameSpool::new(&dir, &sim).map_err(io(&dir))?;

@@ -124,6 +124,11 @@ enum Command {
         /// Skip the solo runs behind the extra_time metric (faster).
         #[arg(long)]
         no_solo: bool,
+        /// Replay this recording instead of sampling configurations (overrides the
+        /// scene's `recording:`): each mix's agents start as recorded, head for the
+        /// recorded last positions, and are scored by ADE/FDE too.
+        #[arg(long)]
+        recording: Option<PathBuf>,
         /// Keep replays (with recorded plans) of these episodes in DIR/replays/, linked
         /// from DIR/replays/index.html.
         #[arg(long, value_enum, default_value_t = Replays::None)]
@@ -346,11 +351,13 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
             ablate,
             steps,
             no_solo,
+            recording,
             replays,
             threads,
         } => {
             use_threads(threads)?;
             let opts = ipgsim::eval::EvalOptions {
+                recording,
                 scene,
                 mixes: mix
                     .iter()

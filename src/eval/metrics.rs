@@ -108,6 +108,13 @@ pub struct AgentResult {
     pub jerk_rms: Option<f64>,
     /// Steps at which its planner returned an error.
     pub planner_errors: u64,
+    /// Average displacement error against the recorded track (m), when the episode
+    /// replays a recording (`ipgsim eval --recording`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ade: Option<f64>,
+    /// Final displacement error against the recorded track (m), likewise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fde: Option<f64>,
     /// At the agent's first collision with another agent: its speed toward that agent
     /// (m/s) in the state that shows the contact. Above `stall_speed` it drove into the
     /// other; at or below, it stood or was moving away, and the other ran into it. None
@@ -194,6 +201,8 @@ pub fn agent_results(
                 deadlock_time: stuck_steps as f64 * dt,
                 jerk_rms: (jerks > 0).then(|| (jerk2 / jerks as f64).sqrt()),
                 planner_errors: m.planner_errors,
+                ade: None,
+                fde: None,
                 impact_speed,
             }
         })

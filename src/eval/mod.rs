@@ -102,6 +102,10 @@ pub struct EvalOptions {
     pub registry: Option<Registry>,
     /// Told after every finished episode (e.g. to draw a progress bar).
     pub progress: Option<ProgressObserver>,
+    /// A recording to replay instead of sampling configurations (overrides the scene's
+    /// `recording:`): each variant's agents start as recorded, head for the recorded
+    /// last positions, and are scored by ADE/FDE too. Default: none.
+    pub recording: Option<PathBuf>,
 }
 
 impl Default for EvalOptions {
@@ -118,6 +122,7 @@ impl Default for EvalOptions {
             metrics: MetricSettings::default(),
             registry: None,
             progress: None,
+            recording: None,
         }
     }
 }
@@ -156,6 +161,9 @@ pub enum EvalError {
     /// Bad scene, profile, mix or strategy.
     #[error("{0}")]
     BadInput(#[from] SceneError),
+    /// The recording to replay is unusable.
+    #[error("{0}")]
+    Recording(#[from] crate::recording::RecordingError),
     /// `episodes.jsonl` holds something else.
     #[error("{path}:{line}: {message}")]
     BadRecords {
@@ -257,10 +265,14 @@ fn fnv(parts: &[&str]) -> String {
 }
 
 /// The layout of an episode record: changed whenever a record gains or changes a field,
-/// so that resuming never mixes lines that lack it (2: `impact_speed`).
-const RECORD_FORMAT: &str = "2";
+/// so that resuming never mixes lines that lack it (2: `impact_speed`; 3: `ade`, `fde`).
+const RECORD_FORMAT: &str = "3";
 
-fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> {
+fn fingerprint(
+    scene: &Scene,
+    opts: &EvalOptions,
+    recording: Option<&recorded::Replayed>,
+) -> Result<String, SceneError> {
     let yaml = scene.file.to_yaml()?;
     let mut profiles: BTreeSet<String> = opts.mixes.iter().flatten().cloned().collect();
     profiles.extend(scene.file.agents.iter().filter_map(|a| a.profile.clone()));
@@ -282,6 +294,9 @@ fn fingerprint(scene: &Scene, opts: &EvalOptions) -> Result<String, SceneError> 
     ];
     parts.extend(profiles.iter().map(String::as_str));
     parts.extend(texts.iter().map(String::as_str));
+    if let Some(r) = recording {
+        parts.push(&r.text);
+    }
     Ok(fnv(&parts))
 }
 
@@ -328,7 +343,11 @@ pub fn run_episode(
 }
 
 /// Agent `i` of `file` alone in the scene: its time to goal (s), if it gets there.
-fn time_alone(scene: &Scene, file: &SceneFile, i: usize) -> Result<Option<f64>, SceneError> {
+pub(super) fn time_alone(
+    scene: &Scene,
+    file: &SceneFile,
+    i: usize,
+) -> Result<Option<f64>, SceneError> {
     let mut alone = file.clone();
     alone.agents = vec![file.agents[i].clone()];
     let s = scene.variant(&alone, &format!("{}#alone{i}", scene.source))?;
@@ -413,10 +432,14 @@ fn dedup(path: &Path, records: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
 pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
     let scene = load(opts)?;
     let specs = variants(opts);
+    let replayed = recorded::Replayed::of(&scene, opts)?;
     for spec in &specs {
-        sample::check(&scene, spec)?;
+        match &replayed {
+            Some(r) => r.check(&scene, spec, opts.agents)?,
+            None => sample::check(&scene, spec)?,
+        }
     }
-    let fp = fingerprint(&scene, opts)?;
+    let fp = fingerprint(&scene, opts, replayed.as_ref())?;
     std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
     // One evaluation per folder at a time. An advisory lock, so a killed run leaves no
     // stale lock behind (the system releases it with the process).
@@ -472,7 +495,12 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
     let results: Vec<Result<(), EvalError>> = jobs
         .par_iter()
         .map(|&(v, seed)| {
-            let r = run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?;
+            let r = match &replayed {
+                Some(rec) => {
+                    rec.run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?
+                }
+                None => run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?,
+            };
             let mut line = serde_json::to_string(&r).expect("records serialise");
             line.push('\n');
             let mut guard = sink.lock().unwrap_or_else(|p| p.into_inner());

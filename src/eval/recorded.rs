@@ -3,15 +3,19 @@
 //! the recorded last positions, the recording's length) and the displacement errors of
 //! its simulation ([`score`]), for any planner the scene's agents use.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
-use super::Track;
+use super::sample::absolute_profile;
+use super::{EpisodeOutcome, EpisodeRecord, EvalError, EvalOptions, MetricSettings, SampleSpec};
+use super::{Track, metrics};
 use crate::agent::AgentId;
 use crate::dynamics::{Control, Dynamics, State};
 use crate::planner::ExternalConfig;
 use crate::recording::compare::{DisplacementErrors, displacement_errors};
-use crate::recording::{Resampled, ResampledTrack};
+use crate::recording::{Format, Recording, RecordingError, Resampled, ResampledTrack};
 use crate::scene::{Scene, SceneError, SceneFile};
+use crate::sim::EndReason;
 
 /// Which scene agent each track of `rec` is: the agent of that name, else the agent of
 /// that index; every agent is matched exactly once.
@@ -220,4 +224,161 @@ fn follow(
             }
         }
     }
+}
+
+/// A recording an evaluation replays (`ipgsim eval` with `--recording` or a scene's
+/// `recording:`): each variant's agents set going as recorded instead of sampled
+/// configurations, scored by ADE/FDE besides the usual metrics.
+#[derive(Debug, Clone)]
+pub struct Replayed {
+    /// The recording on the scene's grid.
+    pub grid: Resampled,
+    /// Where it was read from.
+    pub source: String,
+    /// Its text (part of the evaluation's fingerprint).
+    pub text: String,
+}
+
+impl Replayed {
+    /// The recording of an evaluation: `opts.recording`, else the scene's `recording:`
+    /// (relative to the scene file); `None` when there is neither.
+    pub fn of(scene: &Scene, opts: &EvalOptions) -> Result<Option<Self>, EvalError> {
+        let path = match (&opts.recording, &scene.file.recording) {
+            (Some(p), _) => p.clone(),
+            (None, Some(p)) => scene
+                .dir
+                .as_ref()
+                .map_or_else(|| PathBuf::from(p), |d| d.join(p)),
+            (None, None) => return Ok(None),
+        };
+        let source = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| RecordingError::Unusable {
+            file: source.clone(),
+            message: format!("cannot read the recording: {e}"),
+        })?;
+        let rec = match Recording::format_of(&path) {
+            Format::Csv => Recording::parse_csv(&text, &source)?,
+            Format::PedestrianText { frame_dt } => {
+                Recording::parse_pedestrian(&text, &source, frame_dt)?
+            }
+        };
+        let grid = rec.resample(scene.settings.dt)?;
+        Ok(Some(Replayed { grid, source, text }))
+    }
+
+    /// Checks variant `spec` against the recording before anything runs: one agent per
+    /// track, `--agents` (if given) equal to it, every agent present from the start.
+    pub fn check(
+        &self,
+        scene: &Scene,
+        spec: &SampleSpec,
+        agents: Option<usize>,
+    ) -> Result<(), SceneError> {
+        if let Some(n) = agents.filter(|&n| n != self.grid.tracks.len()) {
+            return Err(SceneError::unlocated(
+                &self.source,
+                "agents",
+                format!(
+                    "--agents {n}: an evaluation that replays a recording has its {} recorded agents",
+                    self.grid.tracks.len()
+                ),
+            ));
+        }
+        let file = variant_file(scene, spec, 0)?;
+        let v = scene.variant(&file, &format!("{}#recorded", scene.source))?;
+        set_going(&v, &self.grid, &self.source).map(|_| ())
+    }
+
+    /// The concrete scene of episode `seed` of variant `spec` (what
+    /// [`Replayed::run_episode`] runs).
+    pub fn episode_scene(
+        &self,
+        scene: &Scene,
+        spec: &SampleSpec,
+        seed: u64,
+    ) -> Result<Scene, SceneError> {
+        let file = variant_file(scene, spec, seed)?;
+        let v = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
+        Ok(set_going(&v, &self.grid, &self.source)?.0)
+    }
+
+    /// Episode `seed` of variant `spec`: the scene's agents (with the mix's profiles,
+    /// cycling, and its ablations; planners seeded by `seed`) set going as recorded.
+    pub fn run_episode(
+        &self,
+        scene: &Scene,
+        spec: &SampleSpec,
+        seed: u64,
+        solo: bool,
+        settings: &MetricSettings,
+        fingerprint: &str,
+    ) -> Result<EpisodeRecord, SceneError> {
+        let file = variant_file(scene, spec, seed)?;
+        let v = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
+        let (concrete, matched) = set_going(&v, &self.grid, &self.source)?;
+        let mut sim = concrete.simulation()?;
+        let mut track = Track::default();
+        track.record(&sim);
+        sim.run(|s| track.record(s));
+        let n = concrete.agents.len();
+        let time_alone: Vec<Option<f64>> = if solo {
+            (0..n)
+                .map(|i| super::time_alone(&concrete, &concrete.file, i))
+                .collect::<Result<_, _>>()?
+        } else {
+            vec![None; n]
+        };
+        let mut agents = metrics::agent_results(&concrete, &sim, &track, &time_alone, settings);
+        let paths: Vec<Vec<[f64; 2]>> = matched.iter().map(|&k| track.positions(k)).collect();
+        let errors = displacement_errors(&self.grid, &paths);
+        for (e, &k) in errors.agents.iter().zip(&matched) {
+            agents[k].ade = Some(e.ade);
+            agents[k].fde = Some(e.fde);
+        }
+        Ok(EpisodeRecord {
+            variant: spec.label(),
+            seed,
+            fingerprint: fingerprint.to_string(),
+            scene: scene.name.clone(),
+            steps: sim.world().step,
+            end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
+            outcome: EpisodeOutcome::of(&agents),
+            agents,
+        })
+    }
+}
+
+/// The scene's file for variant `spec` of a replayed recording: each agent keeps its
+/// name, start and goal; a mix gives the agents its profiles in order, cycling (their
+/// bodies and planners then come from the profile); ablations switch strategies off;
+/// the scene seed is `seed`.
+fn variant_file(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, SceneError> {
+    let mut file = scene.file.clone();
+    file.seed = seed;
+    file.recording = None;
+    for (k, e) in file.agents.iter_mut().enumerate() {
+        if !spec.mix.is_empty() {
+            e.profile = Some(absolute_profile(&spec.mix[k % spec.mix.len()]));
+            e.planner = None;
+            e.radius = None;
+            e.dynamics = None;
+            e.limits = None;
+            e.perception = None;
+        }
+        if spec.ablate.is_empty() {
+            continue;
+        }
+        let mut planner = match (&e.planner, &e.profile) {
+            (Some(p), _) => Some(p.clone()),
+            (None, Some(name)) => Some(scene.profile(name)?.0.planner),
+            (None, None) => None,
+        };
+        for s in &spec.ablate {
+            if let Some(p) = planner.as_ref().and_then(|p| p.without_strategy(s)) {
+                planner = Some(p.clone());
+                e.planner = Some(p);
+            }
+        }
+    }
+    Ok(file)
 }

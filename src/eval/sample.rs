@@ -481,7 +481,7 @@ fn profile_stem(p: &str) -> String {
 /// A profile path given on the command line is relative to the working directory: made
 /// absolute here, as the scene would look it up beside itself. Names stay names (profiles
 /// found in files are made absolute after lookup, in [`configuration`]).
-fn absolute_profile(p: &str) -> String {
+pub(super) fn absolute_profile(p: &str) -> String {
     let looks_like_path = p.ends_with(".yaml") || p.contains('/');
     if !looks_like_path {
         return p.to_string();

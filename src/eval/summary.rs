@@ -54,6 +54,8 @@ pub const METRICS: &[(&str, &str, MetricFn)] = &[
     ("stalled_time", "s", |a| Some(a.stalled_time)),
     ("deadlock_time", "s", |a| Some(a.deadlock_time)),
     ("jerk_rms", "m/s^3", |a| a.jerk_rms),
+    ("ade", "m", |a| a.ade),
+    ("fde", "m", |a| a.fde),
 ];
 
 /// One variant's row.
@@ -217,6 +219,9 @@ impl EvalOptions {
         if !self.solo {
             s += " --no-solo";
         }
+        if let Some(r) = &self.recording {
+            s += &format!(" --recording {}", r.display());
+        }
         s + &format!(" --out {}", self.out.display())
     }
 }
@@ -265,7 +270,12 @@ pub fn markdown(
         );
     }
     s += "\n## Agent metrics (mean ± standard deviation over agents; see docs/metrics.md)\n\n| variant |";
-    for (m, unit, _) in METRICS {
+    // Columns no variant has a value of (the displacement errors without a recording)
+    // are left out.
+    let shown: Vec<usize> = (0..METRICS.len())
+        .filter(|&k| k < METRICS.len() - 2 || rows.iter().any(|r| r.metrics[k].n > 0))
+        .collect();
+    for (m, unit, _) in shown.iter().map(|&k| &METRICS[k]) {
         if unit.is_empty() {
             s += &format!(" {m} |");
         } else {
@@ -273,11 +283,11 @@ pub fn markdown(
         }
     }
     s += "\n|---|";
-    s += &"---:|".repeat(METRICS.len());
+    s += &"---:|".repeat(shown.len());
     s += "\n";
     for r in rows {
         s += &format!("| {} |", r.variant);
-        for st in &r.metrics {
+        for st in shown.iter().map(|&k| &r.metrics[k]) {
             if st.n == 0 {
                 s += " - |";
             } else {

@@ -1,6 +1,6 @@
 //! `fit.svg`, in the style of the paper's reconstructed interactions: the map, then per
-//! recorded agent (one colour each, as in `trajectory.svg`) its recorded path dashed,
-//! the reconstruction with the fitted parameters solid, and, faint and thin, the
+//! recorded agent (one colour each, as in `trajectory.svg`) its recorded path dashed (on
+//! top), the reconstruction with the fitted parameters solid and broader, and, faint and thin, the
 //! simulation with the scene's values before fitting; start circles and recorded end
 //! crosses; a legend with each agent's ADE before and after.
 
@@ -73,6 +73,14 @@ pub fn render_fit_svg(p: &FitPicture<'_>) -> String {
                 w * 0.5
             );
         }
+        if let Some(after) = p.after.get(i).filter(|a| a.len() > 1) {
+            let _ = writeln!(
+                s,
+                r#"<polyline class="fitted" points="{}" fill="none" stroke="{colour}" stroke-width="{:.2}" stroke-opacity="0.55" stroke-linecap="round" stroke-linejoin="round" data-agent="{i}"/>"#,
+                polyline(&f, after),
+                w * 1.8
+            );
+        }
         if recorded.len() > 1 {
             let _ = writeln!(
                 s,
@@ -80,13 +88,6 @@ pub fn render_fit_svg(p: &FitPicture<'_>) -> String {
                 polyline(&f, &recorded),
                 w * 3.0,
                 w * 2.0
-            );
-        }
-        if let Some(after) = p.after.get(i).filter(|a| a.len() > 1) {
-            let _ = writeln!(
-                s,
-                r#"<polyline class="fitted" points="{}" fill="none" stroke="{colour}" stroke-width="{w:.2}" stroke-linecap="round" stroke-linejoin="round" data-agent="{i}"/>"#,
-                polyline(&f, after)
             );
         }
         if let (Some(first), Some(last)) = (recorded.first(), recorded.last()) {

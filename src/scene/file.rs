@@ -65,6 +65,12 @@ pub struct SceneFile {
     /// Plugin libraries to load before the agents are read (paths relative to the file).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub plugins: Vec<String>,
+    /// A recording of this scene's agents (a path relative to the file: CSV, else
+    /// pedestrian text): `ipgsim eval` then replays it, each variant's agents set going
+    /// as recorded and scored by ADE/FDE against it, instead of sampling
+    /// configurations. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<String>,
     /// The agents, in order (their index is their [`AgentId`](crate::AgentId)).
     pub agents: Vec<AgentEntry>,
 }

@@ -190,3 +190,46 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn an_evaluation_replays_the_recording_a_scene_carries_and_scores_each_mix() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = blind_walk(1.0);
+    positions(&scene, Some(&dir.path().join("walk.csv")));
+    let mut file = scene.file.clone();
+    file.recording = Some("walk.csv".into());
+    let path = dir.path().join("walk.yaml");
+    std::fs::write(&path, file.to_yaml().unwrap()).unwrap();
+    let eval = |mixes: Vec<Vec<String>>, agents: Option<usize>, out: &str| {
+        ipgsim::eval::evaluate(&ipgsim::eval::EvalOptions {
+            scene: path.display().to_string(),
+            mixes,
+            agents,
+            seeds: 0..2,
+            solo: false,
+            out: dir.path().join(out),
+            ..Default::default()
+        })
+    };
+    let own = eval(Vec::new(), None, "own").unwrap();
+    let fast = eval(vec![vec!["blind_fast".into()]], None, "fast").unwrap();
+    for (r, lo, hi) in [(&own, 0.0, 0.1), (&fast, 0.3, f64::INFINITY)] {
+        assert_eq!(r.records.len(), 2);
+        for a in r.records.iter().flat_map(|e| &e.agents) {
+            let ade = a.ade.expect("every agent is scored against its track");
+            assert!(ade >= lo && ade < hi && a.fde.is_some(), "{a:?}");
+        }
+        assert!(r.markdown.contains("ade (m)") && r.markdown.contains("fde (m)"));
+    }
+    let csv = std::fs::read_to_string(dir.path().join("own/summary.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().contains("ade_mean"), "{csv}");
+    // Resumed, not run again.
+    let again = eval(Vec::new(), None, "own").unwrap();
+    assert_eq!((again.ran, again.resumed), (0, 2));
+    // The agents are the recorded ones.
+    let e = eval(Vec::new(), Some(3), "three").unwrap_err();
+    assert!(
+        e.to_string().contains("--agents 3") && e.to_string().contains("2 recorded agents"),
+        "{e}"
+    );
+}

@@ -11,6 +11,7 @@ mod search;
 
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use params::{BODY_PARAMETERS, BoundsFrom, Parameter};
@@ -242,8 +243,7 @@ pub struct FitReport {
     /// The index of the closed-loop start whose best point was taken.
     pub best_start: usize,
     /// Stage 2, closed loop: each start's search (points as parameter values, in
-    /// `variables` order; after stage 1 a single start, at stage 1's values or, when
-    /// they do worse in closed loop, the scene's).
+    /// `variables` order; after stage 1 two starts: stage 1's values and the scene's).
     pub starts: Vec<StartReport>,
     /// The searched variables' names (`agent:parameter`, or `parameter` when shared): the
     /// order of every point's values.
@@ -291,6 +291,9 @@ pub struct Fit {
     /// Simulated positions with the fitted values.
     pub after: Vec<Vec<[f64; 2]>>,
 }
+
+/// Positions per step of each recorded agent.
+type Paths = Vec<Vec<[f64; 2]>>;
 
 /// One searched variable: the (scene agent, parameter) pairs it sets (one, or every
 /// fitted agent's when shared).
@@ -374,24 +377,23 @@ pub fn fit(
         .flat_map(|v| v.targets.iter().map(|(k, p)| (*k, p)))
         .collect();
     // One episode: `values` per variable; the tracks `replayed` walked as recorded.
-    let run =
-        |values: &[f64], replayed: &[usize]| -> Result<(Scene, Vec<Vec<[f64; 2]>>), FitError> {
-            let replayed_agents: Vec<usize> = replayed.iter().map(|&i| matched[i]).collect();
-            let mut file = replaying(&base.file, &replayed_agents);
-            let expanded: Vec<f64> = variables
-                .iter()
-                .zip(values)
-                .flat_map(|(v, &x)| std::iter::repeat_n(x, v.targets.len()))
-                .collect();
-            params::apply(&base, &mut file, &targets, &expanded)?;
-            let concrete = base.variant(&file, &format!("{}#fit", base.source))?;
-            let paths = if replayed.is_empty() {
-                simulate(&concrete, &matched)?
-            } else {
-                simulate_replaying(&concrete, &matched, rec, replayed)?
-            };
-            Ok((concrete, paths))
+    let run = |values: &[f64], replayed: &[usize]| -> Result<(Scene, Paths), FitError> {
+        let replayed_agents: Vec<usize> = replayed.iter().map(|&i| matched[i]).collect();
+        let mut file = replaying(&base.file, &replayed_agents);
+        let expanded: Vec<f64> = variables
+            .iter()
+            .zip(values)
+            .flat_map(|(v, &x)| std::iter::repeat_n(x, v.targets.len()))
+            .collect();
+        params::apply(&base, &mut file, &targets, &expanded)?;
+        let concrete = base.variant(&file, &format!("{}#fit", base.source))?;
+        let paths = if replayed.is_empty() {
+            simulate(&concrete, &matched)?
+        } else {
+            simulate_replaying(&concrete, &matched, rec, replayed)?
         };
+        Ok((concrete, paths))
+    };
     let score = |paths: &[Vec<[f64; 2]>]| aligned_displacement_errors(rec, paths, max_shift);
     let to_values =
         |u: &[f64]| -> Vec<f64> { variables.iter().zip(u).map(|(v, &x)| v.value(x)).collect() };
@@ -410,59 +412,70 @@ pub fn fit(
     let mut decoupled = Vec::new();
     let mut evaluations = 0;
     let mut first = initial_unit.clone();
+    // The agents in parallel (their searches are independent).
+    let alone = |&(k, label): &(usize, &str)| -> (DecoupledFit, Vec<(usize, f64)>, usize) {
+        let i = matched.iter().position(|&m| m == k).unwrap_or(0);
+        let own: Vec<usize> = (0..variables.len())
+            .filter(|&v| variables[v].targets[0].0 == k)
+            .collect();
+        let others: Vec<usize> = (0..rec.tracks.len()).filter(|&j| j != i).collect();
+        let at = |u: &[f64]| {
+            let mut full = initial_unit.clone();
+            for (&v, &x) in own.iter().zip(u) {
+                full[v] = x;
+            }
+            full
+        };
+        let objective = |u: &[f64]| -> f64 {
+            match run(&to_values(&at(u)), &others) {
+                Ok((_, paths)) => options.objective.of_agent(&score(&paths), i),
+                Err(_) => search::FAILED_COST,
+            }
+        };
+        let own_first: Vec<f64> = own.iter().map(|&v| initial_unit[v]).collect();
+        let (mut starts, cache) = search::run(&search::Search {
+            objective: &objective,
+            firsts: vec![own_first.clone()],
+            random: options.starts - 1,
+            iterations: options.iterations,
+            tolerance: options.tolerance,
+            seed: options.seed ^ (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        });
+        let best = best_of(&starts);
+        let found: Vec<(usize, f64)> = own
+            .iter()
+            .copied()
+            .zip(starts[best].best.iter().copied())
+            .collect();
+        let own_values = |u: &[f64]| -> Vec<f64> {
+            own.iter()
+                .zip(u)
+                .map(|(&v, &x)| variables[v].value(x))
+                .collect()
+        };
+        let cost_before = objective(&own_first);
+        for s in &mut starts {
+            s.initial = own_values(&s.initial);
+            s.best = own_values(&s.best);
+        }
+        let report = DecoupledFit {
+            agent: label.to_string(),
+            variables: own.iter().map(|&v| variables[v].name.clone()).collect(),
+            cost_before,
+            cost_after: starts[best].cost,
+            best_start: best,
+            starts,
+        };
+        (report, found, cache.len())
+    };
     if decouple {
-        for &(k, label) in &fitted {
-            let i = matched.iter().position(|&m| m == k).unwrap_or(0);
-            let own: Vec<usize> = (0..variables.len())
-                .filter(|&v| variables[v].targets[0].0 == k)
-                .collect();
-            let others: Vec<usize> = (0..rec.tracks.len()).filter(|&j| j != i).collect();
-            let at = |u: &[f64]| {
-                let mut full = initial_unit.clone();
-                for (&v, &x) in own.iter().zip(u) {
-                    full[v] = x;
-                }
-                full
-            };
-            let objective = |u: &[f64]| -> f64 {
-                match run(&to_values(&at(u)), &others) {
-                    Ok((_, paths)) => options.objective.of_agent(&score(&paths), i),
-                    Err(_) => search::FAILED_COST,
-                }
-            };
-            let own_first: Vec<f64> = own.iter().map(|&v| initial_unit[v]).collect();
-            let (mut starts, cache) = search::run(&search::Search {
-                objective: &objective,
-                firsts: vec![own_first.clone()],
-                random: options.starts - 1,
-                iterations: options.iterations,
-                tolerance: options.tolerance,
-                seed: options.seed ^ (k as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15),
-            });
-            let best = best_of(&starts);
-            for (&v, &x) in own.iter().zip(&starts[best].best) {
+        let results: Vec<_> = fitted.par_iter().map(alone).collect();
+        for (report, found, n) in results {
+            for (v, x) in found {
                 first[v] = x;
             }
-            evaluations += cache.len();
-            let own_values = |u: &[f64]| -> Vec<f64> {
-                own.iter()
-                    .zip(u)
-                    .map(|(&v, &x)| variables[v].value(x))
-                    .collect()
-            };
-            let cost_before = objective(&own_first);
-            for s in &mut starts {
-                s.initial = own_values(&s.initial);
-                s.best = own_values(&s.best);
-            }
-            decoupled.push(DecoupledFit {
-                agent: label.to_string(),
-                variables: own.iter().map(|&v| variables[v].name.clone()).collect(),
-                cost_before,
-                cost_after: starts[best].cost,
-                best_start: best,
-                starts,
-            });
+            evaluations += n;
+            decoupled.push(report);
         }
     }
 
@@ -474,9 +487,7 @@ pub fn fit(
         }
     };
     let (firsts, random) = if decouple {
-        // One closed-loop start: stage 1's values, unless the scene's do better.
-        let (a, b) = rayon::join(|| objective(&first), || objective(&initial_unit));
-        (vec![if a <= b { first } else { initial_unit.clone() }], 0)
+        (vec![first, initial_unit.clone()], 0)
     } else {
         (vec![initial_unit.clone()], options.starts - 1)
     };
@@ -569,6 +580,3 @@ pub fn agent_profile(scene: &Scene, k: usize, description: String) -> Profile {
         randomize: Default::default(),
     }
 }
-
-#[cfg(test)]
-mod tests;

@@ -1,7 +1,7 @@
 //! The search: Nelder-Mead (argmin's) from several starts in the unit box, the starts in
 //! parallel, each start's first simplex evaluated in parallel, every value cached so
 //! that a point is simulated once. Successive halving: every start runs a few
-//! iterations, then the better half is restarted from its best point with a smaller
+//! iterations, then the better half (at least two) is restarted from its best point with a smaller
 //! simplex for the rest of the iterations (a restarted simplex also escapes the
 //! collapsed shapes Nelder-Mead falls into). Points outside the box are scored at the nearest
 //! point inside plus a penalty that grows with the distance, which steers the simplex
@@ -80,6 +80,9 @@ pub(super) struct Search<'a> {
     pub seed: u64,
 }
 
+/// Points (inside the box) with their costs, in the order asked for.
+type Asked = Vec<(Vec<f64>, f64)>;
+
 /// Every point evaluated, keyed by its bits.
 #[derive(Default)]
 struct Cache {
@@ -116,7 +119,7 @@ struct Problem<'a> {
     search: &'a Search<'a>,
     cache: &'a Cache,
     /// The points (inside the box) this start asked for, in order, with their costs.
-    asked: Mutex<Vec<(Vec<f64>, f64)>>,
+    asked: Mutex<Asked>,
 }
 
 impl Problem<'_> {
@@ -163,7 +166,7 @@ fn simplex(x: &[f64], edge: f64) -> Vec<Vec<f64>> {
 /// Runs the search: one report per start (unit-box points), and every distinct point
 /// simulated (inside the box) with its cost, in the order the starts asked for them
 /// (start by start: the same whatever the threads did).
-pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Vec<(Vec<f64>, f64)>) {
+pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Asked) {
     let n = search.firsts.first().map_or(0, Vec::len);
     let mut rng = ChaCha8Rng::seed_from_u64(search.seed);
     let mut firsts = search.firsts.clone();
@@ -172,17 +175,18 @@ pub(super) fn run(search: &Search<'_>) -> (Vec<StartReport>, Vec<(Vec<f64>, f64)
     }
     let cache = Cache::default();
     let warmup = search.iterations.min(WARMUP_ITERATIONS);
-    let (mut reports, mut asked): (Vec<StartReport>, Vec<Vec<(Vec<f64>, f64)>>) = firsts
+    let (mut reports, mut asked): (Vec<StartReport>, Vec<Asked>) = firsts
         .par_iter()
         .map(|first| one_start(search, &cache, first, SIMPLEX_EDGE, warmup))
         .unzip();
     if search.iterations > warmup {
         let mut order: Vec<usize> = (0..reports.len()).collect();
         order.sort_by(|&a, &b| reports[a].cost.total_cmp(&reports[b].cost));
-        order.truncate(reports.len().div_ceil(2));
+        // The better half, and never fewer than two (two cores stay busy).
+        order.truncate(reports.len().div_ceil(2).max(2));
         order.sort_unstable();
         let rest = search.iterations - warmup;
-        let more: Vec<(StartReport, Vec<(Vec<f64>, f64)>)> = order
+        let more: Vec<(StartReport, Asked)> = order
             .par_iter()
             .map(|&i| one_start(search, &cache, &reports[i].best, SIMPLEX_EDGE / 2.0, rest))
             .collect();
@@ -213,7 +217,7 @@ fn one_start(
     first: &[f64],
     edge: f64,
     iterations: u64,
-) -> (StartReport, Vec<(Vec<f64>, f64)>) {
+) -> (StartReport, Asked) {
     let problem = Problem {
         search,
         cache,

@@ -1,2 +1,0 @@
-//! Unit tests of the fit's options and parameter addressing; recovery of known
-//! parameters is in tests/it/fitting.rs.
