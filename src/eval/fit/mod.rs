@@ -1,10 +1,11 @@
 //! Fitting agents to a recording: the parameters of the recorded agents (body and
-//! planner numbers, [`params`]) that make a closed-loop simulation from the recorded
-//! first states, bound for the recorded last positions, replay the recording best, by
-//! its displacement errors (ADE, FDE, optionally time-aligned). The search is
-//! derivative-free (Nelder-Mead from several starts, [`search`]), episodes in parallel,
-//! deterministic for a seed. Any planner with numeric parameters can be fitted, so
-//! models can be compared by how well each reconstructs the same recording.
+//! planner numbers, [`Parameter`], [`BODY_PARAMETERS`]) that make a closed-loop
+//! simulation from the recorded first states, bound for the recorded last positions,
+//! replay the recording best, by its displacement errors (ADE, FDE, optionally
+//! time-aligned). The search is derivative-free (Nelder-Mead from several starts, each
+//! reported as a [`StartReport`]), episodes in parallel, deterministic for a seed. Any
+//! planner with numeric parameters can be fitted, so models can be compared by how well
+//! each reconstructs the same recording.
 
 mod params;
 mod search;
