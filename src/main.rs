@@ -180,6 +180,10 @@ enum Command {
         /// Seed of the random starts.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Planner seeds (scene seeds, A..B, A..=B or N) every candidate is simulated
+        /// with, errors averaged over them (default: the scene's seed only).
+        #[arg(long, value_parser = parse_seeds)]
+        seeds: Option<std::ops::Range<u64>>,
         /// Skip the first stage (each agent fitted alone against the others walking as
         /// recorded) and search in closed loop only.
         #[arg(long)]
@@ -407,6 +411,7 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
             starts,
             iterations,
             seed,
+            seeds,
             no_decouple,
             frame_dt,
             out,
@@ -442,6 +447,7 @@ fn dispatch(registry: &Registry, command: Command) -> anyhow::Result<()> {
                     iterations,
                     tolerance: FitOptions::default().tolerance,
                     seed,
+                    seeds: seeds.map(|r| r.collect()).unwrap_or_default(),
                     decouple: !no_decouple,
                 },
                 out,

@@ -388,3 +388,54 @@ fn what_cannot_be_fitted_is_refused_with_what_is_allowed() {
         "{e}"
     );
 }
+
+#[test]
+fn a_fit_over_several_planner_seeds_scores_the_mean_of_their_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = scene_with(
+        dir.path(),
+        OPEN_CROSSING,
+        &[
+            ("o1", profile("orca", 0.9, 0.0)),
+            ("o2", profile("orca", 1.3, 0.0)),
+        ],
+    );
+    let rec = record(&truth, 0.01, 1);
+    let scene = scene_with(
+        &dir.path().join("start"),
+        OPEN_CROSSING,
+        &[
+            ("p1", profile("orca", 1.2, 0.0)),
+            ("p2", profile("orca", 1.3, 0.0)),
+        ],
+    );
+    let options = FitOptions {
+        params: vec!["v_max".into()],
+        agents: vec!["eastward".into()],
+        seeds: vec![4, 9],
+        starts: 1,
+        iterations: 6,
+        ..FitOptions::default()
+    };
+    let f = fit(&scene, &rec, "orca.csv", &options).unwrap();
+    assert_eq!(f.report.seeds, [4, 9]);
+    assert_eq!(f.scene.seed, 4, "the outputs are the first seed's");
+    let mut sum = 0.0;
+    for seed in [4, 9] {
+        let mut s = f.scene.clone();
+        s.set_seed(seed);
+        sum += ipgsim::eval::recorded::score(&s, &rec, "orca.csv").unwrap().ade;
+    }
+    assert!((sum / 2.0 - f.report.after.ade).abs() < 1e-9, "{sum} {:?}", f.report.after);
+    let e = fit(
+        &scene,
+        &rec,
+        "orca.csv",
+        &FitOptions {
+            seeds: vec![1, 1],
+            ..options
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("seed 1 is named twice"), "{e}");
+}

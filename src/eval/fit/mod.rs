@@ -91,6 +91,11 @@ pub struct FitOptions {
     pub tolerance: f64,
     /// Seed of the random starts. Default: 0.
     pub seed: u64,
+    /// Planner seeds (scene seeds) every candidate is simulated with; the errors are
+    /// averaged over them, so that the fit does not hang on one draw of the planners'
+    /// randomness (each seed multiplies the cost). Default: empty, meaning the scene's
+    /// own seed.
+    pub seeds: Vec<u64>,
     /// First fit each agent alone, the others walking as recorded (cheaper episodes,
     /// one agent's parameters at a time), then all together in closed loop from there.
     /// Default: true.
@@ -110,6 +115,7 @@ impl Default for FitOptions {
             iterations: 40,
             tolerance: 1e-4,
             seed: 0,
+            seeds: Vec::new(),
             decouple: true,
         }
     }
@@ -117,8 +123,8 @@ impl Default for FitOptions {
 
 impl FitOptions {
     /// Checks the options on their own: at least one parameter, no parameter twice,
-    /// bounds finite with low <= high, `starts` in 1..=1000, `iterations` at most
-    /// 100000, `align` and `tolerance` finite and >= 0.
+    /// bounds finite with low <= high, at most 1000 distinct `seeds`, `starts` in
+    /// 1..=1000, `iterations` at most 100000, `align` and `tolerance` finite and >= 0.
     pub fn validate(&self) -> Result<(), FitError> {
         let refuse = |option: &'static str, message: String| FitError::Option { option, message };
         if self.params.is_empty() {
@@ -154,6 +160,18 @@ impl FitOptions {
                     ),
                 ));
             }
+        }
+        if self.seeds.len() > 1000 {
+            return Err(refuse(
+                "seeds",
+                format!("at most 1000 planner seeds (got {})", self.seeds.len()),
+            ));
+        }
+        if let Some(s) = (1..self.seeds.len()).find(|&i| self.seeds[..i].contains(&self.seeds[i])) {
+            return Err(refuse(
+                "seeds",
+                format!("seed {} is named twice", self.seeds[s]),
+            ));
         }
         if !(1..=1000).contains(&self.starts) {
             return Err(refuse(
@@ -226,6 +244,9 @@ pub struct FitReport {
     pub shared: bool,
     /// The seed of the random starts.
     pub seed: u64,
+    /// The planner seeds every candidate was simulated with (errors averaged over them;
+    /// the outputs' trajectories and scene are the first's).
+    pub seeds: Vec<u64>,
     /// Every fitted parameter of every fitted agent.
     pub parameters: Vec<FittedParameter>,
     /// The objective with the scene's values and with the fitted ones (m).
@@ -268,6 +289,19 @@ pub struct DecoupledFit {
     pub best_start: usize,
     /// Each start's search.
     pub starts: Vec<StartReport>,
+}
+
+/// The mean of displacement errors of one recording (per agent and overall).
+fn mean_errors(all: &[DisplacementErrors]) -> DisplacementErrors {
+    let n = all.len().max(1) as f64;
+    let mut out = all[0].clone();
+    out.ade = all.iter().map(|e| e.ade).sum::<f64>() / n;
+    out.fde = all.iter().map(|e| e.fde).sum::<f64>() / n;
+    for (i, a) in out.agents.iter_mut().enumerate() {
+        a.ade = all.iter().map(|e| e.agents[i].ade).sum::<f64>() / n;
+        a.fde = all.iter().map(|e| e.agents[i].fde).sum::<f64>() / n;
+    }
+    out
 }
 
 /// The start with the lowest cost (the first of equals).
@@ -377,25 +411,54 @@ pub fn fit(
         .iter()
         .flat_map(|v| v.targets.iter().map(|(k, p)| (*k, p)))
         .collect();
-    // One episode: `values` per variable; the tracks `replayed` walked as recorded.
-    let run = |values: &[f64], replayed: &[usize]| -> Result<(Scene, Paths), FitError> {
-        let replayed_agents: Vec<usize> = replayed.iter().map(|&i| matched[i]).collect();
-        let mut file = replaying(&base.file, &replayed_agents);
-        let expanded: Vec<f64> = variables
-            .iter()
-            .zip(values)
-            .flat_map(|(v, &x)| std::iter::repeat_n(x, v.targets.len()))
-            .collect();
-        params::apply(&base, &mut file, &targets, &expanded)?;
-        let concrete = base.variant(&file, &format!("{}#fit", base.source))?;
-        let paths = if replayed.is_empty() {
-            simulate(&concrete, &matched)?
-        } else {
-            simulate_replaying(&concrete, &matched, rec, replayed)?
-        };
-        Ok((concrete, paths))
+    let seeds: Vec<u64> = if options.seeds.is_empty() {
+        vec![base.seed]
+    } else {
+        options.seeds.clone()
     };
+    // One episode: `values` per variable; the tracks `replayed` walked as recorded; the
+    // planners seeded by `seed`.
+    let run_seed =
+        |values: &[f64], replayed: &[usize], seed: u64| -> Result<(Scene, Paths), FitError> {
+            let replayed_agents: Vec<usize> = replayed.iter().map(|&i| matched[i]).collect();
+            let mut file = replaying(&base.file, &replayed_agents);
+            file.seed = seed;
+            let expanded: Vec<f64> = variables
+                .iter()
+                .zip(values)
+                .flat_map(|(v, &x)| std::iter::repeat_n(x, v.targets.len()))
+                .collect();
+            params::apply(&base, &mut file, &targets, &expanded)?;
+            let concrete = base.variant(&file, &format!("{}#fit", base.source))?;
+            let paths = if replayed.is_empty() {
+                simulate(&concrete, &matched)?
+            } else {
+                simulate_replaying(&concrete, &matched, rec, replayed)?
+            };
+            Ok((concrete, paths))
+        };
     let score = |paths: &[Vec<[f64; 2]>]| aligned_displacement_errors(rec, paths, max_shift);
+    // The first seed's episode (what the outputs show) and the errors averaged over all
+    // seeds (what is minimised).
+    let run = |values: &[f64],
+               replayed: &[usize]|
+     -> Result<(Scene, Paths, DisplacementErrors), FitError> {
+        let runs: Vec<Result<(Scene, Paths), FitError>> = seeds
+            .par_iter()
+            .map(|&seed| run_seed(values, replayed, seed))
+            .collect();
+        let mut first = None;
+        let mut errors = Vec::with_capacity(runs.len());
+        for r in runs {
+            let (scene, paths) = r?;
+            errors.push(score(&paths));
+            if first.is_none() {
+                first = Some((scene, paths));
+            }
+        }
+        let (scene, paths) = first.expect("at least one seed");
+        Ok((scene, paths, mean_errors(&errors)))
+    };
     let to_values =
         |u: &[f64]| -> Vec<f64> { variables.iter().zip(u).map(|(v, &x)| v.value(x)).collect() };
     let initial: Vec<f64> = variables.iter().map(|v| v.targets[0].1.initial).collect();
@@ -404,8 +467,26 @@ pub fn fit(
         .zip(&initial)
         .map(|(v, &x)| v.unit(x))
         .collect();
-    let before = simulate(&base, &matched)?;
-    let before_errors = score(&before);
+    let before_runs: Vec<Result<(Paths, DisplacementErrors), SceneError>> = seeds
+        .par_iter()
+        .map(|&seed| {
+            let mut file = base.file.clone();
+            file.seed = seed;
+            let scene = base.variant(&file, &format!("{}#before", base.source))?;
+            let paths = simulate(&scene, &matched)?;
+            let errors = score(&paths);
+            Ok((paths, errors))
+        })
+        .collect();
+    let mut before = None;
+    let mut errors = Vec::new();
+    for r in before_runs {
+        let (paths, e) = r?;
+        errors.push(e);
+        before.get_or_insert(paths);
+    }
+    let before = before.expect("at least one seed");
+    let before_errors = mean_errors(&errors);
 
     // Stage 1 (decoupled): each fitted agent alone against the others walking as
     // recorded, over its own variables.
@@ -429,7 +510,7 @@ pub fn fit(
         };
         let objective = |u: &[f64]| -> f64 {
             match run(&to_values(&at(u)), &others) {
-                Ok((_, paths)) => options.objective.of_agent(&score(&paths), i),
+                Ok((_, _, errors)) => options.objective.of_agent(&errors, i),
                 Err(_) => search::FAILED_COST,
             }
         };
@@ -483,7 +564,7 @@ pub fn fit(
     // Stage 2 (closed loop): everybody simulated, every variable.
     let objective = |u: &[f64]| -> f64 {
         match run(&to_values(u), &[]) {
-            Ok((_, paths)) => options.objective.of(&score(&paths)),
+            Ok((_, _, errors)) => options.objective.of(&errors),
             Err(_) => search::FAILED_COST,
         }
     };
@@ -502,8 +583,7 @@ pub fn fit(
     });
     let best_start = best_of(&starts);
     let best_values = to_values(&starts[best_start].best);
-    let (scene_after, after) = run(&best_values, &[])?;
-    let after_errors = score(&after);
+    let (scene_after, after, after_errors) = run(&best_values, &[])?;
     for s in &mut starts {
         s.initial = to_values(&s.initial);
         s.best = to_values(&s.best);
@@ -533,6 +613,7 @@ pub fn fit(
         align_s: max_shift as f64 * base.settings.dt,
         shared: options.shared,
         seed: options.seed,
+        seeds: seeds.clone(),
         parameters,
         cost_before: options.objective.of(&before_errors),
         cost_after: options.objective.of(&after_errors),
