@@ -199,23 +199,22 @@ fn ipg_walking_speeds_are_recovered_from_a_noisy_hallway_recording() {
     assert!((again.ade - r.after.ade).abs() < 1e-9, "{again:?}");
 }
 
-#[test]
-fn ipg_speeds_are_recovered_for_three_agents_at_a_t_junction() {
+/// Recordings of `scene` made with the IPG agents' top speeds `truth` (1 cm noise), fitted
+/// back from 1.2 m/s: the speeds within `within` m/s, ADE under 5 cm.
+fn recover_speeds(scene: &str, truth: &[f64], within: f64) {
     let dir = tempfile::tempdir().unwrap();
-    let names = ["a", "b", "c"];
-    let truth_speeds = [1.05, 1.3, 0.9];
-    let truth: Vec<(&str, String)> = names
+    let names: Vec<String> = (0..truth.len()).map(|i| format!("walker{i}")).collect();
+    let made: Vec<(&str, String)> = names
         .iter()
-        .zip(truth_speeds)
-        .map(|(n, v)| (*n, profile("ipg", v, 1.5)))
+        .zip(truth)
+        .map(|(n, &v)| (n.as_str(), profile("ipg", v, 1.5)))
         .collect();
-    let truth = scene_with(dir.path(), "ipg_t_intersection_wide", &truth);
-    let rec = record(&truth, 0.01, 3);
+    let rec = record(&scene_with(dir.path(), scene, &made), 0.01, 3);
     let start: Vec<(&str, String)> = names
         .iter()
-        .map(|n| (*n, profile("ipg", 1.2, 1.5)))
+        .map(|n| (n.as_str(), profile("ipg", 1.2, 1.5)))
         .collect();
-    let scene = scene_with(&dir.path().join("start"), "ipg_t_intersection_wide", &start);
+    let fitting = scene_with(&dir.path().join("start"), scene, &start);
     let options = FitOptions {
         params: vec!["v_max".into()],
         bounds: [("v_max".to_string(), [0.7, 1.5])].into(),
@@ -223,22 +222,32 @@ fn ipg_speeds_are_recovered_for_three_agents_at_a_t_junction() {
         iterations: 14,
         ..FitOptions::default()
     };
-    let f = fit(&scene, &rec, "generated.csv", &options).unwrap();
+    let f = fit(&fitting, &rec, "generated.csv", &options).unwrap();
     let r = &f.report;
     assert!(
         r.after.ade < 0.05,
-        "ADE after fitting {}: {:?}",
+        "{scene}: ADE after fitting {}: {:?}",
         r.after.ade,
         r.after
     );
-    for (track, v) in rec.tracks.iter().zip(truth_speeds) {
+    for (track, v) in rec.tracks.iter().zip(truth) {
         let got = fitted(r, &track.agent, "v_max");
         assert!(
-            (got - v).abs() < 0.06,
-            "{}: v_max {got}, recorded with {v}",
+            (got - v).abs() < within,
+            "{scene}, {}: v_max {got}, recorded with {v}",
             track.agent
         );
     }
+}
+
+#[test]
+fn ipg_speeds_are_recovered_for_three_agents_at_a_t_junction() {
+    recover_speeds("ipg_t_intersection_wide", &[1.05, 1.3, 0.9], 0.06);
+}
+
+#[test]
+fn ipg_speeds_are_recovered_for_two_agents_at_a_t_junction() {
+    recover_speeds("ipg_t_intersection", &[1.0, 1.3], 0.06);
 }
 
 /// A small ORCA fit (cheap episodes): both agents' `v_max`, and ORCA's `time_horizon`
@@ -424,9 +433,15 @@ fn a_fit_over_several_planner_seeds_scores_the_mean_of_their_errors() {
     for seed in [4, 9] {
         let mut s = f.scene.clone();
         s.set_seed(seed);
-        sum += ipgsim::eval::recorded::score(&s, &rec, "orca.csv").unwrap().ade;
+        sum += ipgsim::eval::recorded::score(&s, &rec, "orca.csv")
+            .unwrap()
+            .ade;
     }
-    assert!((sum / 2.0 - f.report.after.ade).abs() < 1e-9, "{sum} {:?}", f.report.after);
+    assert!(
+        (sum / 2.0 - f.report.after.ade).abs() < 1e-9,
+        "{sum} {:?}",
+        f.report.after
+    );
     let e = fit(
         &scene,
         &rec,
