@@ -306,6 +306,7 @@ def evaluate(
     threads: Optional[int] = None,
     plugins: Sequence[str] = ...,
     progress: Optional[Callable[[int, int], Any]] = None,
+    recording: Optional[_PathLike] = None,
 ) -> Dict[str, Any]:
     """``ipgsim eval``: runs every mix (and each ablation) on every seed of ``seeds``
     (a step-1 ``range`` or ``(start, stop)``; default ``(0, 20)``), appending to ``out/episodes.jsonl`` (episodes already there are
@@ -313,5 +314,6 @@ def evaluate(
     ``summary.svg``. ``mixes``: one entry per variant, each a comma-separated string or a
     list of profiles (empty: the scene's own agents); ``progress``: called as
     ``progress(done, total)`` after each episode. ``seeds`` defaults to ``(0, 20)``; it
-    must be a tuple (a ``range`` is refused with TypeError). Returns ``ran``, ``resumed``,
-    ``summary`` (one dict per variant) and ``markdown``."""
+    must be a tuple (a ``range`` is refused with TypeError). ``recording``: replay this
+    recording instead of sampling (``--recording``; agents also scored by ADE/FDE).
+    Returns ``ran``, ``resumed``, ``summary`` (one dict per variant) and ``markdown``."""

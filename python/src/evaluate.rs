@@ -23,10 +23,11 @@ fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
 /// skipped, as the CLI resumes) and writing `summary.md`, `summary.csv` and
 /// `summary.svg`. `mixes`: one entry per variant, each a comma-separated string or a
 /// list of profiles (empty: the scene's own agents); `progress`: called as
-/// `progress(done, total)` after each episode. Returns `ran`, `resumed`, `summary` (one
-/// dict per variant) and `markdown`.
+/// `progress(done, total)` after each episode; `recording`: replay this recording instead
+/// of sampling (as `--recording`). Returns `ran`, `resumed`, `summary` (one dict per
+/// variant) and `markdown`.
 #[pyfunction]
-#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = None, ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None))]
+#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = None, ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None, recording = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -41,6 +42,7 @@ pub fn evaluate<'py>(
     threads: Option<usize>,
     plugins: Vec<String>,
     progress: Option<Py<PyAny>>,
+    recording: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut parsed = Vec::new();
     for m in &mixes {
@@ -103,6 +105,7 @@ pub fn evaluate<'py>(
         steps,
         solo,
         registry: Some(registry),
+        recording,
         progress: progress.map(|cb| {
             ipgsim::eval::ProgressObserver::new(move |p| {
                 Python::attach(|py| {

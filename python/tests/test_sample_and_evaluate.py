@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -151,3 +152,25 @@ def test_evaluate_bad_scene_is_a_scene_error(tmp_path):
         ipgsim.evaluate("no_such_scene", tmp_path, mixes=["blind"], seeds=(0, 1))
     with pytest.raises(ipgsim.SceneError, match="nope"):
         ipgsim.evaluate("hallway_wide", tmp_path, mixes=["nope"], seeds=(0, 1))
+
+
+def test_evaluate_replaying_a_recording_matches_cli(tmp_path, run_cli):
+    # python/tests/this file -> the repository root, which ships the recording.
+    rec = Path(__file__).resolve().parents[2] / "recordings" / "hallway_meeting"
+    scene = str(rec / "ipg.yaml")
+    mixes = [str(rec / "agents" / "pedestrian_blind.yaml")]
+    py_out, cli_out = tmp_path / "py", tmp_path / "cli"
+    r = ipgsim.evaluate(
+        scene, py_out, mixes=mixes, seeds=(0, 2), solo=False, recording=rec / "recording.csv"
+    )
+    run_cli(
+        "eval", scene, "--out", str(cli_out), "--mix", mixes[0], "--seeds", "0..2", "--no-solo",
+        "--recording", str(rec / "recording.csv"),
+    )
+    assert (py_out / "summary.csv").read_bytes() == (cli_out / "summary.csv").read_bytes()
+    lines = [json.loads(x) for x in (py_out / "episodes.jsonl").read_text().splitlines()]
+    assert len(lines) == 2 and r["ran"] == 2
+    for episode in lines:
+        for agent in episode["agents"]:
+            # Blind walkers cannot give way: far from the recorded meeting.
+            assert agent["ade"] > 0.5 and "fde" in agent
