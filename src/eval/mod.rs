@@ -318,28 +318,62 @@ pub fn run_episode(
 ) -> Result<EpisodeRecord, SceneError> {
     let file = sample(scene, spec, seed)?;
     let concrete = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
-    let mut sim = concrete.simulation()?;
-    let mut track = Track::default();
-    track.record(&sim);
-    sim.run(|s| track.record(s));
-    let time_alone: Vec<Option<f64>> = if solo {
-        (0..file.agents.len())
-            .map(|i| time_alone(&concrete, &file, i))
-            .collect::<Result<_, _>>()?
-    } else {
-        vec![None; file.agents.len()]
-    };
-    let agents = metrics::agent_results(&concrete, &sim, &track, &time_alone, settings);
-    Ok(EpisodeRecord {
+    let run = EpisodeRun {
+        scene: &scene.name,
         variant: spec.label(),
         seed,
-        fingerprint: fingerprint.to_string(),
-        scene: scene.name.clone(),
-        steps: sim.world().step,
-        end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
-        outcome: EpisodeOutcome::of(&agents),
-        agents,
-    })
+        solo,
+        settings,
+        fingerprint,
+    };
+    Ok(run.simulate(&concrete)?.0)
+}
+
+/// What an episode's record says besides its simulation.
+pub(super) struct EpisodeRun<'a> {
+    /// The evaluated scene's name.
+    pub scene: &'a str,
+    /// The variant's label.
+    pub variant: String,
+    /// The episode's seed.
+    pub seed: u64,
+    /// Also run each agent alone (`extra_time`).
+    pub solo: bool,
+    /// Metric thresholds.
+    pub settings: &'a MetricSettings,
+    /// The evaluation's fingerprint.
+    pub fingerprint: &'a str,
+}
+
+impl EpisodeRun<'_> {
+    /// Simulates `concrete` (and, with `solo`, each of its agents alone): the episode's
+    /// record and every agent's positions.
+    pub(super) fn simulate(self, concrete: &Scene) -> Result<(EpisodeRecord, Track), SceneError> {
+        let mut sim = concrete.simulation()?;
+        let mut track = Track::default();
+        track.record(&sim);
+        sim.run(|s| track.record(s));
+        let n = concrete.file.agents.len();
+        let time_alone: Vec<Option<f64>> = if self.solo {
+            (0..n)
+                .map(|i| time_alone(concrete, &concrete.file, i))
+                .collect::<Result<_, _>>()?
+        } else {
+            vec![None; n]
+        };
+        let agents = metrics::agent_results(concrete, &sim, &track, &time_alone, self.settings);
+        let record = EpisodeRecord {
+            variant: self.variant,
+            seed: self.seed,
+            fingerprint: self.fingerprint.to_string(),
+            scene: self.scene.to_string(),
+            steps: sim.world().step,
+            end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
+            outcome: EpisodeOutcome::of(&agents),
+            agents,
+        };
+        Ok((record, track))
+    }
 }
 
 /// Agent `i` of `file` alone in the scene: its time to goal (s), if it gets there.

@@ -7,15 +7,13 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::sample::absolute_profile;
-use super::{EpisodeOutcome, EpisodeRecord, EvalError, EvalOptions, MetricSettings, SampleSpec};
-use super::{Track, metrics};
+use super::{EpisodeRecord, EpisodeRun, EvalError, EvalOptions, MetricSettings, SampleSpec, Track};
 use crate::agent::AgentId;
 use crate::dynamics::{Control, Dynamics, State};
 use crate::planner::ExternalConfig;
 use crate::recording::compare::{DisplacementErrors, displacement_errors};
 use crate::recording::{Format, Recording, RecordingError, Resampled, ResampledTrack};
 use crate::scene::{Scene, SceneError, SceneFile};
-use crate::sim::EndReason;
 
 /// Which scene agent each track of `rec` is: the agent of that name, else the agent of
 /// that index; every agent is matched exactly once.
@@ -316,35 +314,22 @@ impl Replayed {
         let file = variant_file(scene, spec, seed)?;
         let v = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
         let (concrete, matched) = set_going(&v, &self.grid, &self.source)?;
-        let mut sim = concrete.simulation()?;
-        let mut track = Track::default();
-        track.record(&sim);
-        sim.run(|s| track.record(s));
-        let n = concrete.agents.len();
-        let time_alone: Vec<Option<f64>> = if solo {
-            (0..n)
-                .map(|i| super::time_alone(&concrete, &concrete.file, i))
-                .collect::<Result<_, _>>()?
-        } else {
-            vec![None; n]
+        let run = EpisodeRun {
+            scene: &scene.name,
+            variant: spec.label(),
+            seed,
+            solo,
+            settings,
+            fingerprint,
         };
-        let mut agents = metrics::agent_results(&concrete, &sim, &track, &time_alone, settings);
+        let (mut record, track) = run.simulate(&concrete)?;
         let paths: Vec<Vec<[f64; 2]>> = matched.iter().map(|&k| track.positions(k)).collect();
         let errors = displacement_errors(&self.grid, &paths);
         for (e, &k) in errors.agents.iter().zip(&matched) {
-            agents[k].ade = Some(e.ade);
-            agents[k].fde = Some(e.fde);
+            record.agents[k].ade = Some(e.ade);
+            record.agents[k].fde = Some(e.fde);
         }
-        Ok(EpisodeRecord {
-            variant: spec.label(),
-            seed,
-            fingerprint: fingerprint.to_string(),
-            scene: scene.name.clone(),
-            steps: sim.world().step,
-            end_reason: sim.end_reason().unwrap_or(EndReason::MaxSteps),
-            outcome: EpisodeOutcome::of(&agents),
-            agents,
-        })
+        Ok(record)
     }
 }
 
