@@ -8,8 +8,9 @@ use crate::eval::AgentResult;
 use crate::scene::Scene;
 use crate::sim::Outcome;
 
-/// Mean and sample standard deviation of the values present.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Mean and sample standard deviation of the values present. Equal when both have the
+/// same count and values, also when both have none (NaN mean and deviation).
+#[derive(Debug, Clone, Copy)]
 pub struct Stat {
     /// Number of finite values.
     pub n: usize,
@@ -17,6 +18,13 @@ pub struct Stat {
     pub mean: f64,
     /// Their sample standard deviation (0 when `n == 1`, NaN when `n == 0`).
     pub std: f64,
+}
+
+impl PartialEq for Stat {
+    fn eq(&self, other: &Self) -> bool {
+        let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+        self.n == other.n && same(self.mean, other.mean) && same(self.std, other.std)
+    }
 }
 
 impl Stat {
