@@ -295,9 +295,19 @@ impl Replayed {
         spec: &SampleSpec,
         seed: u64,
     ) -> Result<Scene, SceneError> {
+        Ok(self.set_going(scene, spec, seed)?.0)
+    }
+
+    /// [`Replayed::episode_scene`], and the scene agent of each track.
+    fn set_going(
+        &self,
+        scene: &Scene,
+        spec: &SampleSpec,
+        seed: u64,
+    ) -> Result<(Scene, Vec<usize>), SceneError> {
         let file = variant_file(scene, spec, seed)?;
         let v = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
-        Ok(set_going(&v, &self.grid, &self.source)?.0)
+        set_going(&v, &self.grid, &self.source)
     }
 
     /// Episode `seed` of variant `spec`: the scene's agents (with the mix's profiles,
@@ -311,9 +321,7 @@ impl Replayed {
         settings: &MetricSettings,
         fingerprint: &str,
     ) -> Result<EpisodeRecord, SceneError> {
-        let file = variant_file(scene, spec, seed)?;
-        let v = scene.variant(&file, &format!("{}#seed{seed}", scene.source))?;
-        let (concrete, matched) = set_going(&v, &self.grid, &self.source)?;
+        let (concrete, matched) = self.set_going(scene, spec, seed)?;
         let run = EpisodeRun {
             scene: &scene.name,
             variant: spec.label(),

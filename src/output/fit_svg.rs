@@ -40,16 +40,8 @@ fn polyline(f: &Frame, path: &[[f64; 2]]) -> String {
 /// The picture as SVG text.
 pub fn render_fit_svg(p: &FitPicture<'_>) -> String {
     let b = p.scene.map.boundary;
-    let scale = (1100.0 / b.width())
-        .min(700.0 / b.height())
-        .clamp(4.0, 120.0);
-    let margin = 30.0;
-    let f = Frame {
-        scale,
-        x0: b.min[0],
-        y1: b.max[1],
-        margin,
-    };
+    let f = Frame::of_map(p.scene);
+    let margin = f.margin;
     let width = 2.0 * margin + f.len(b.width());
     let map_bottom = margin + f.len(b.height());
     let tracks = &p.recorded.tracks;

@@ -94,6 +94,18 @@ pub(super) struct Frame {
 }
 
 impl Frame {
+    /// The frame of `scene`'s map: at most 1100 x 700 px, 4-120 px per metre, 30 px margin.
+    pub(super) fn of_map(scene: &Scene) -> Frame {
+        let b = scene.map.boundary;
+        Frame {
+            scale: (1100.0 / b.width())
+                .min(700.0 / b.height())
+                .clamp(4.0, 120.0),
+            x0: b.min[0],
+            y1: b.max[1],
+            margin: 30.0,
+        }
+    }
     pub(super) fn x(&self, x: f64) -> f64 {
         self.margin + (x - self.x0) * self.scale
     }
@@ -260,16 +272,8 @@ pub fn render_svg(
     frames: &dyn FrameSource,
 ) -> std::io::Result<String> {
     let b = scene.map.boundary;
-    let scale = (1100.0 / b.width())
-        .min(700.0 / b.height())
-        .clamp(4.0, 120.0);
-    let margin = 30.0;
-    let f = Frame {
-        scale,
-        x0: b.min[0],
-        y1: b.max[1],
-        margin,
-    };
+    let f = Frame::of_map(scene);
+    let margin = f.margin;
     let n = scene.agents.len();
     let dt = report.dt.max(1e-9);
     let width = 2.0 * margin + f.len(b.width());
