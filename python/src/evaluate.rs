@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::errors;
 
-fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
+pub(crate) fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
     threads
         .map(|t| {
             rayon::ThreadPoolBuilder::new()
@@ -44,8 +44,47 @@ pub fn evaluate<'py>(
     progress: Option<Py<PyAny>>,
     recording: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let parsed = parse_mixes(&mixes)?;
+    let seeds = parse_seeds(seeds)?;
+    let registry = crate::scene::registry(&plugins)?;
+    let opts = ipgsim::eval::EvalOptions {
+        scene,
+        mixes: parsed,
+        agents,
+        seeds: seeds.0..seeds.1,
+        out,
+        ablate,
+        steps,
+        solo,
+        registry: Some(registry),
+        recording,
+        progress: progress.map(|cb| {
+            ipgsim::eval::ProgressObserver::new(move |p| {
+                Python::attach(|py| {
+                    if let Err(e) = cb.call1(py, (p.done, p.total)) {
+                        e.print(py);
+                    }
+                });
+            })
+        }),
+        ..Default::default()
+    };
+    let pool = pool(threads)?;
+    let report = py.detach(|| match &pool {
+        Some(p) => p.install(|| ipgsim::eval::evaluate(&opts)),
+        None => ipgsim::eval::evaluate(&opts),
+    });
+    let report = report.map_err(|e| match e {
+        ipgsim::eval::EvalError::BadInput(s) => errors::scene(s),
+        other => errors::EvalError::new_err(other.to_string()),
+    })?;
+    report_dict(py, &report)
+}
+
+/// `mixes` as the CLI reads `--mix`: each a comma-separated string or a list of names.
+pub(crate) fn parse_mixes(mixes: &[Bound<'_, PyAny>]) -> PyResult<Vec<Vec<String>>> {
     let mut parsed = Vec::new();
-    for m in &mixes {
+    for m in mixes {
         let profiles: Vec<String> = match m.extract::<String>() {
             Ok(s) => s
                 .split(',')
@@ -60,6 +99,11 @@ pub fn evaluate<'py>(
         };
         parsed.push(profiles);
     }
+    Ok(parsed)
+}
+
+/// `seeds` as a range of step 1 or a `(start, stop)` pair (default `0..20`), not empty.
+pub(crate) fn parse_seeds(seeds: Option<Bound<'_, PyAny>>) -> PyResult<(u64, u64)> {
     let seeds: (u64, u64) = match seeds {
         None => (0, 20),
         Some(s) => match s.extract::<(u64, u64)>() {
@@ -94,38 +138,14 @@ pub fn evaluate<'py>(
             seeds.0, seeds.1
         )));
     }
-    let registry = crate::scene::registry(&plugins)?;
-    let opts = ipgsim::eval::EvalOptions {
-        scene,
-        mixes: parsed,
-        agents,
-        seeds: seeds.0..seeds.1,
-        out,
-        ablate,
-        steps,
-        solo,
-        registry: Some(registry),
-        recording,
-        progress: progress.map(|cb| {
-            ipgsim::eval::ProgressObserver::new(move |p| {
-                Python::attach(|py| {
-                    if let Err(e) = cb.call1(py, (p.done, p.total)) {
-                        e.print(py);
-                    }
-                });
-            })
-        }),
-        ..Default::default()
-    };
-    let pool = pool(threads)?;
-    let report = py.detach(|| match &pool {
-        Some(p) => p.install(|| ipgsim::eval::evaluate(&opts)),
-        None => ipgsim::eval::evaluate(&opts),
-    });
-    let report = report.map_err(|e| match e {
-        ipgsim::eval::EvalError::BadInput(s) => errors::scene(s),
-        other => errors::EvalError::new_err(other.to_string()),
-    })?;
+    Ok(seeds)
+}
+
+/// An evaluation's report as the dict `evaluate` returns.
+pub(crate) fn report_dict<'py>(
+    py: Python<'py>,
+    report: &ipgsim::eval::EvalReport,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("ran", report.ran)?;
     d.set_item("resumed", report.resumed)?;
@@ -154,6 +174,6 @@ pub fn evaluate<'py>(
         rows.append(r)?;
     }
     d.set_item("summary", rows)?;
-    d.set_item("markdown", report.markdown)?;
+    d.set_item("markdown", &report.markdown)?;
     Ok(d)
 }

@@ -8,6 +8,7 @@
 mod batch;
 mod errors;
 mod evaluate;
+mod evaluation;
 mod render;
 mod scene;
 mod simulation;
@@ -23,6 +24,8 @@ fn _ipgsim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
     m.add_class::<simulation::Simulation>()?;
     m.add_class::<batch::BatchCore>()?;
+    m.add_class::<evaluation::Evaluation>()?;
+    m.add_class::<evaluation::RecordsFolder>()?;
     m.add_function(wrap_pyfunction!(scene::sample, m)?)?;
     m.add_function(wrap_pyfunction!(scene::builtin_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(scene::builtin_profiles, m)?)?;

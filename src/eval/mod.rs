@@ -5,22 +5,23 @@
 //! `evaluate` streams one JSON line per finished episode to `DIR/episodes.jsonl` and
 //! skips the episodes already there, so a killed run resumes where it stopped.
 
+mod evaluation;
 pub mod fit;
 pub mod metrics;
 pub mod recorded;
+mod records;
 pub mod sample;
 pub mod summary;
 
-use std::collections::BTreeSet;
-use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use evaluation::{EvalBundle, Evaluation};
 pub use metrics::{AgentResult, MetricSettings, Track};
+pub use records::RecordsFolder;
 pub use sample::{SampleSpec, sample};
 
 use crate::registry::Registry;
@@ -174,6 +175,12 @@ pub enum EvalError {
         /// What is wrong with it.
         message: String,
     },
+    /// An evaluation sent to another process cannot be run there.
+    #[error("{message}")]
+    Bundle {
+        /// What does not match.
+        message: String,
+    },
     /// Another evaluation is writing into the same folder.
     #[error(
         "{}: another `ipgsim eval` is writing into this folder; wait for it to finish or use another --out",
@@ -238,66 +245,6 @@ pub fn variants(opts: &EvalOptions) -> Vec<SampleSpec> {
         }
     }
     out
-}
-
-/// Loads the scene with `--steps` applied.
-fn load(opts: &EvalOptions) -> Result<Scene, SceneError> {
-    let mut scene = match &opts.registry {
-        Some(r) => Scene::load_with(&opts.scene, r)?,
-        None => Scene::load(&opts.scene)?,
-    };
-    if let Some(n) = opts.steps {
-        scene.set_max_steps(n)?;
-    }
-    Ok(scene)
-}
-
-/// FNV-1a, 64 bit: a stable fingerprint of the inputs (not for security).
-fn fnv(parts: &[&str]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in parts {
-        for b in p.bytes().chain([0u8]) {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    format!("{h:016x}")
-}
-
-/// The layout of an episode record: changed whenever a record gains or changes a field,
-/// so that resuming never mixes lines that lack it (2: `impact_speed`; 3: `ade`, `fde`).
-const RECORD_FORMAT: &str = "3";
-
-fn fingerprint(
-    scene: &Scene,
-    opts: &EvalOptions,
-    recording: Option<&recorded::Replayed>,
-) -> Result<String, SceneError> {
-    let yaml = scene.file.to_yaml()?;
-    let mut profiles: BTreeSet<String> = opts.mixes.iter().flatten().cloned().collect();
-    profiles.extend(scene.file.agents.iter().filter_map(|a| a.profile.clone()));
-    let mut texts = Vec::new();
-    for p in &profiles {
-        // Unknown profiles are reported by the sampling check.
-        texts.push(scene.profile(p).map(|(_, t, _)| t).unwrap_or_default());
-    }
-    let agents = format!("{:?}", opts.agents);
-    let solo = opts.solo.to_string();
-    let m = format!("{:?}", opts.metrics);
-    let mut parts = vec![
-        env!("CARGO_PKG_VERSION"),
-        RECORD_FORMAT,
-        &yaml,
-        &agents,
-        &solo,
-        &m,
-    ];
-    parts.extend(profiles.iter().map(String::as_str));
-    parts.extend(texts.iter().map(String::as_str));
-    if let Some(r) = recording {
-        parts.push(&r.text);
-    }
-    Ok(fnv(&parts))
 }
 
 /// The concrete scene of episode `seed` of variant `spec` (what [`run_episode`] runs; its
@@ -393,131 +340,13 @@ pub(super) fn time_alone(
         .map(|k| k as f64 * s.settings.dt))
 }
 
-/// Reads the records of `path`; a last line cut short by a killed run is dropped from
-/// the file.
-fn read_records(path: &Path) -> Result<Vec<EpisodeRecord>, EvalError> {
-    let f = match File::open(path) {
-        Ok(f) => f,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(io(path)(e)),
-    };
-    let mut records = Vec::new();
-    let mut whole = 0u64;
-    let mut reader = BufReader::new(f);
-    let mut line = String::new();
-    let mut n = 0;
-    loop {
-        line.clear();
-        let len = reader.read_line(&mut line).map_err(io(path))?;
-        if len == 0 {
-            break;
-        }
-        n += 1;
-        if !line.ends_with('\n') {
-            tracing::warn!("{}:{n}: dropping an unfinished last line", path.display());
-            break;
-        }
-        whole += len as u64;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let r: EpisodeRecord = serde_json::from_str(&line).map_err(|e| EvalError::BadRecords {
-            path: path.to_path_buf(),
-            line: n,
-            message: format!("not an episode record: {e}"),
-        })?;
-        records.push(r);
-    }
-    let f = OpenOptions::new()
-        .write(true)
-        .open(path)
-        .map_err(io(path))?;
-    if f.metadata().map_err(io(path))?.len() != whole {
-        f.set_len(whole).map_err(io(path))?;
-    }
-    Ok(records)
-}
-
-/// `records` with only the first record of each (variant, seed): a record met twice (a
-/// copied line, two runs that once wrote into one folder) would count twice. Warns
-/// with the line numbers of those dropped.
-fn dedup(path: &Path, records: Vec<EpisodeRecord>) -> Vec<EpisodeRecord> {
-    let mut seen = BTreeSet::new();
-    let mut kept = Vec::with_capacity(records.len());
-    for (k, r) in records.into_iter().enumerate() {
-        if seen.insert((r.variant.clone(), r.seed)) {
-            kept.push(r);
-        } else {
-            tracing::warn!(
-                "{}: record {}: episode `{}` seed {} is already recorded above; this copy is not counted",
-                path.display(),
-                k + 1,
-                r.variant,
-                r.seed
-            );
-        }
-    }
-    kept
-}
-
 /// `ipgsim eval`: runs every variant on every seed (in parallel; episodes already in
 /// `DIR/episodes.jsonl` are skipped), then writes `summary.md`, `summary.csv` and
 /// `summary.svg` for exactly these variants and seeds.
 pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
-    let scene = load(opts)?;
-    let specs = variants(opts);
-    let replayed = recorded::Replayed::of(&scene, opts)?;
-    for spec in &specs {
-        match &replayed {
-            Some(r) => r.check(&scene, spec, opts.agents)?,
-            None => sample::check(&scene, spec)?,
-        }
-    }
-    let fp = fingerprint(&scene, opts, replayed.as_ref())?;
-    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
-    // One evaluation per folder at a time. An advisory lock, so a killed run leaves no
-    // stale lock behind (the system releases it with the process).
-    let lock_path = opts.out.join(".eval.lock");
-    let lock = OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&lock_path)
-        .map_err(io(&lock_path))?;
-    match lock.try_lock() {
-        Ok(()) => {}
-        Err(std::fs::TryLockError::WouldBlock) => {
-            return Err(EvalError::Busy {
-                dir: opts.out.clone(),
-            });
-        }
-        Err(std::fs::TryLockError::Error(e)) => return Err(io(&lock_path)(e)),
-    }
-    let path = opts.out.join("episodes.jsonl");
-    let old = dedup(&path, read_records(&path)?);
-    if let Some((k, r)) = old.iter().enumerate().find(|(_, r)| r.fingerprint != fp) {
-        return Err(EvalError::BadRecords {
-            path: path.clone(),
-            line: k + 1,
-            message: format!(
-                "episode `{}` seed {} comes from another evaluation (a different scene, profile, \
-                 --agents, --steps or ipgsim version); use another --out or delete the file",
-                r.variant, r.seed
-            ),
-        });
-    }
-    let done: BTreeSet<(String, u64)> = old.iter().map(|r| (r.variant.clone(), r.seed)).collect();
-    let jobs: Vec<(usize, u64)> = (0..specs.len())
-        .flat_map(|v| opts.seeds.clone().map(move |s| (v, s)))
-        .filter(|(v, s)| !done.contains(&(specs[*v].label(), *s)))
-        .collect();
-    let resumed = specs.len() * opts.seeds.clone().count() - jobs.len();
-
-    let file = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&path)
-        .map_err(io(&path))?;
+    let eval = Evaluation::prepare(opts)?;
+    let folder = RecordsFolder::open(&opts.out, &eval.fingerprint)?;
+    let jobs = folder.pending(&eval);
     let total = jobs.len();
     let tell = |done: usize| {
         if let Some(p) = &opts.progress {
@@ -525,61 +354,24 @@ pub fn evaluate(opts: &EvalOptions) -> Result<EvalReport, EvalError> {
         }
     };
     tell(0);
-    let sink = Mutex::new((file, Vec::<EpisodeRecord>::new()));
+    let sink = Mutex::new(folder);
     let results: Vec<Result<(), EvalError>> = jobs
         .par_iter()
         .map(|&(v, seed)| {
-            let r = match &replayed {
-                Some(rec) => {
-                    rec.run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?
-                }
-                None => run_episode(&scene, &specs[v], seed, opts.solo, &opts.metrics, &fp)?,
-            };
-            let mut line = serde_json::to_string(&r).expect("records serialise");
-            line.push('\n');
-            let mut guard = sink.lock().unwrap_or_else(|p| p.into_inner());
-            // One write per line: a killed run leaves at most one cut line behind.
-            guard.0.write_all(line.as_bytes()).map_err(io(&path))?;
-            guard.0.flush().map_err(io(&path))?;
-            guard.1.push(r);
-            let done = guard.1.len();
-            drop(guard);
+            let r = eval.run(v, seed)?;
+            let mut folder = sink.lock().unwrap_or_else(|p| p.into_inner());
+            folder.append(r)?;
+            let done = folder.appended();
+            drop(folder);
             tell(done);
             Ok(())
         })
         .collect();
-    let (file, new) = sink.into_inner().unwrap_or_else(|p| p.into_inner());
-    file.sync_all().map_err(io(&path))?;
-    let ran = new.len();
-    results.into_iter().collect::<Result<Vec<()>, _>>()?;
-
-    let wanted: BTreeSet<(String, u64)> = specs
-        .iter()
-        .flat_map(|s| opts.seeds.clone().map(move |seed| (s.label(), seed)))
-        .collect();
-    let mut records: Vec<EpisodeRecord> = old
-        .into_iter()
-        .chain(new)
-        .filter(|r| wanted.contains(&(r.variant.clone(), r.seed)))
-        .collect();
-    let order: Vec<String> = specs.iter().map(SampleSpec::label).collect();
-    records.sort_by_key(|r| (order.iter().position(|l| *l == r.variant), r.seed));
-    let rows = summary::summarise(&order, &records);
-    let markdown = summary::markdown(&scene, opts, &rows, &records);
-    let files = [
-        ("summary.md", markdown.clone()),
-        ("summary.csv", summary::csv(&rows)),
-        ("summary.svg", summary::svg(&scene.name, &rows)),
-    ];
-    for (name, text) in files {
-        let p = opts.out.join(name);
-        crate::fsio::write_atomic(&p, text.as_bytes()).map_err(io(&p))?;
+    let folder = sink.into_inner().unwrap_or_else(|p| p.into_inner());
+    if let Some(e) = results.into_iter().find_map(Result::err) {
+        // What was recorded stays: a run started again resumes after it.
+        drop(folder);
+        return Err(e);
     }
-    Ok(EvalReport {
-        ran,
-        resumed,
-        summary: rows,
-        markdown,
-        records,
-    })
+    folder.finish(&eval)
 }

@@ -3,7 +3,7 @@
 //! the recorded last positions, the recording's length) and the displacement errors of
 //! its simulation ([`score`]), for any planner the scene's agents use.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::sample::absolute_profile;
@@ -254,14 +254,20 @@ impl Replayed {
             file: source.clone(),
             message: format!("cannot read the recording: {e}"),
         })?;
-        let rec = match Recording::format_of(&path) {
+        Self::from_text(scene, text, source).map(Some)
+    }
+
+    /// A recording from its text, as read from the file `source` (whose extension gives
+    /// the format, see [`Recording::format_of`]), on `scene`'s time grid.
+    pub fn from_text(scene: &Scene, text: String, source: String) -> Result<Self, EvalError> {
+        let rec = match Recording::format_of(Path::new(&source)) {
             Format::Csv => Recording::parse_csv(&text, &source)?,
             Format::PedestrianText { frame_dt } => {
                 Recording::parse_pedestrian(&text, &source, frame_dt)?
             }
         };
         let grid = rec.resample(scene.settings.dt)?;
-        Ok(Some(Replayed { grid, source, text }))
+        Ok(Replayed { grid, source, text })
     }
 
     /// Checks variant `spec` against the recording before anything runs: one agent per

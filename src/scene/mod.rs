@@ -85,7 +85,15 @@ pub struct Scene {
     /// The planner types it was read with (its own `plugins:` included); variants of it
     /// ([`Scene::variant`]) are read with the same.
     pub registry: Registry,
+    /// Profiles fixed in memory, looked up by name before any folder: a scene rebuilt on
+    /// another machine ([`Scene::with_pinned_profiles`]) finds the profiles it was first
+    /// read with. Empty for a scene read from a file.
+    pub pinned_profiles: Arc<PinnedProfiles>,
 }
+
+/// Agent profiles held in memory: name (as a scene or mix names it) -> (its text, where
+/// it was read from, e.g. `agents/ipg.yaml` or `builtin:agents/ipg`).
+pub type PinnedProfiles = BTreeMap<String, (String, String)>;
 
 impl Scene {
     /// Reads a scene file, or a built-in scene by name (see [`builtin::SCENARIOS`]) when
@@ -132,13 +140,39 @@ impl Scene {
     /// crowd of 100,000 costs no text; its errors name the field but no line.
     pub fn variant(&self, file: &SceneFile, origin: &str) -> Result<Scene, SceneError> {
         self.registry.scope(|| {
-            resolve_file(
-                file.clone(),
-                &SpanTree::empty(),
+            Resolver {
                 origin,
-                self.dir.as_deref(),
-                &self.registry,
-            )
+                spans: &SpanTree::empty(),
+                dir: self.dir.as_deref(),
+                profiles: BTreeMap::new(),
+                pinned: self.pinned_profiles.clone(),
+            }
+            .resolve(file.clone(), &self.registry)
+        })
+    }
+
+    /// Scene YAML read as [`Scene::from_yaml_with`] does, with `pinned` profiles found by
+    /// name before any folder (by the scene's agents and by everything that samples
+    /// variants of it): a scene shipped to another machine with the profiles it was
+    /// first read with resolves the same there.
+    pub fn with_pinned_profiles(
+        text: &str,
+        origin: &str,
+        dir: Option<&Path>,
+        registry: &Registry,
+        pinned: PinnedProfiles,
+    ) -> Result<Scene, SceneError> {
+        let registry = with_scene_plugins(text, origin, dir, registry)?;
+        registry.scope(|| {
+            let parsed = yaml::parse::<SceneFile>(origin, text)?;
+            Resolver {
+                origin,
+                spans: &parsed.spans,
+                dir,
+                profiles: BTreeMap::new(),
+                pinned: Arc::new(pinned),
+            }
+            .resolve(parsed.value, &registry)
         })
     }
 
@@ -187,6 +221,7 @@ impl Scene {
             spans: &spans,
             dir: self.dir.as_deref(),
             profiles: BTreeMap::new(),
+            pinned: self.pinned_profiles.clone(),
         };
         let p = self.registry.scope(|| r.profile("profile", name))?;
         let (text, src) = r.find_profile(name)?.unwrap_or_default();
@@ -298,6 +333,7 @@ fn resolve_file(
         spans,
         dir,
         profiles: BTreeMap::new(),
+        pinned: Arc::default(),
     }
     .resolve(file, registry)
 }

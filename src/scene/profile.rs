@@ -234,6 +234,9 @@ impl Resolver<'_> {
     /// `Ok(None)` when there is none; an error at the file when one exists but cannot be
     /// read (never silently the built-in of the same name instead).
     pub(super) fn find_profile(&self, name: &str) -> Result<Option<(String, String)>, SceneError> {
+        if let Some(found) = self.pinned.get(name) {
+            return Ok(Some(found.clone()));
+        }
         let looks_like_path = name.ends_with(".yaml") || name.contains('/');
         if looks_like_path {
             let p = match self.dir {

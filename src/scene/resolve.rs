@@ -7,7 +7,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use super::file::{default_goal_tolerance, default_radius};
-use super::{AgentEntry, Profile, Scene, SceneAgent, SceneError, SceneFile, SpanTree};
+use super::{
+    AgentEntry, PinnedProfiles, Profile, Scene, SceneAgent, SceneError, SceneFile, SpanTree,
+};
 use crate::agent::{AgentId, AgentSpec, Goal, Perception};
 use crate::dynamics::{Dynamics, Limits, State};
 use crate::geometry::{Shape, Vec2};
@@ -23,6 +25,8 @@ pub(super) struct Resolver<'a> {
     pub(super) dir: Option<&'a Path>,
     /// Loaded profiles: (profile, its file, its span tree).
     pub(super) profiles: BTreeMap<String, (Profile, String, SpanTree)>,
+    /// Profiles fixed in memory (see [`Scene::pinned_profiles`]), looked up first.
+    pub(super) pinned: Arc<PinnedProfiles>,
 }
 
 /// Bounds on the scene's numbers that keep the arithmetic finite and precise: steps of
@@ -149,6 +153,7 @@ impl Resolver<'_> {
             agents,
             file,
             dir: self.dir.map(Path::to_path_buf),
+            pinned_profiles: self.pinned.clone(),
             registry: registry.clone(),
         };
         self.check_planners(&scene)?;
