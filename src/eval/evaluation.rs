@@ -126,11 +126,19 @@ impl Evaluation {
         let mut profiles = PinnedProfiles::new();
         for name in profile_names(&self.scene, &self.opts) {
             let (_, text, file) = self.scene.profile(&name)?;
-            let src = match file {
-                Some(f) => f.display().to_string(),
-                None => format!("builtin:agents/{name}"),
-            };
-            profiles.insert(name, (text, src));
+            match file {
+                Some(f) => {
+                    // Sampled scenes name a profile file by its absolute path: pin
+                    // it under that path too.
+                    let abs = std::fs::canonicalize(&f).unwrap_or(f).display().to_string();
+                    profiles.insert(abs.clone(), (text.clone(), abs.clone()));
+                    profiles.insert(name, (text, abs));
+                }
+                None => {
+                    let src = format!("builtin:agents/{name}");
+                    profiles.insert(name, (text, src));
+                }
+            }
         }
         // Relative paths in the scene (its `plugins:`) must mean the same elsewhere.
         let dir = self

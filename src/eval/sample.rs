@@ -234,8 +234,14 @@ type TemplateProfile = (Profile, Option<String>);
 
 fn template_profile(scene: &Scene, name: &str) -> Result<TemplateProfile, SceneError> {
     let (profile, _, file) = scene.profile(name)?;
+    // A profile pinned in memory (a scene shipped to a worker) names its file by the
+    // absolute path it had where it was read; the file need not exist here.
     let path = file
-        .and_then(|f| std::fs::canonicalize(f).ok())
+        .and_then(|f| {
+            std::fs::canonicalize(&f)
+                .ok()
+                .or(f.is_absolute().then_some(f))
+        })
         .map(|p| p.display().to_string());
     Ok((profile, path))
 }

@@ -31,6 +31,7 @@ mod rvo2_replay;
 mod sampled_goals_leave_a_way;
 mod scene_round_trip;
 mod scenes;
+mod shipped_evaluations;
 mod stepping;
 mod streamed_outputs;
 mod validation;
