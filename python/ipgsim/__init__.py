@@ -1,12 +1,15 @@
 """ipgsim: simulate, learn from and evaluate interactive navigation.
 
-Scenes and simulations (``Scene``, ``Simulation``), the CLI's ``sample`` and ``evaluate``,
+Scenes and simulations (``Scene``, ``Simulation``), the CLI's ``sample`` and ``evaluate``
+(``Evaluation`` takes it apart for other drivers; ``ipgsim.ray`` runs it on a Ray cluster),
 and learning environments in ``ipgsim.envs`` (Gymnasium ``ipgsim/Navigation-v0``, a
 batched vector environment, a PettingZoo parallel environment).
 """
 
 from ._ipgsim import (
     EvalError,
+    Evaluation,
+    RecordsFolder,
     Scene,
     SceneError,
     Simulation,
@@ -19,6 +22,8 @@ from ._ipgsim import (
 
 __all__ = [
     "EvalError",
+    "Evaluation",
+    "RecordsFolder",
     "Scene",
     "SceneError",
     "Simulation",

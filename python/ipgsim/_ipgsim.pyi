@@ -17,6 +17,8 @@ import numpy.typing as npt
 __all__ = [
     "BatchCore",
     "EvalError",
+    "Evaluation",
+    "RecordsFolder",
     "Scene",
     "SceneError",
     "Simulation",
@@ -313,7 +315,78 @@ def evaluate(
     skipped, as the CLI resumes) and writing ``summary.md``, ``summary.csv`` and
     ``summary.svg``. ``mixes``: one entry per variant, each a comma-separated string or a
     list of profiles (empty: the scene's own agents); ``progress``: called as
-    ``progress(done, total)`` after each episode. ``seeds`` defaults to ``(0, 20)``; it
-    must be a tuple (a ``range`` is refused with TypeError). ``recording``: replay this
+    ``progress(done, total)`` after each episode. ``recording``: replay this
     recording instead of sampling (``--recording``; agents also scored by ADE/FDE).
     Returns ``ran``, ``resumed``, ``summary`` (one dict per variant) and ``markdown``."""
+
+@final
+class Evaluation:
+    """``ipgsim eval`` taken apart, for drivers that run the episodes elsewhere
+    (``ipgsim.ray``): the scene read and every variant checked (raising ``SceneError``
+    before anything runs), a self-contained ``bundle()`` that ``from_bundle`` turns back
+    into the same evaluation on another machine, ``run`` of (variant, seed) pairs, and
+    ``open`` of the output folder."""
+
+    def __new__(
+        cls,
+        scene: str,
+        out: _PathLike,
+        *,
+        mixes: Sequence[Union[str, Sequence[str]]] = ...,
+        agents: Optional[int] = None,
+        seeds: Optional[Union[Tuple[int, int], range]] = None,
+        ablate: Sequence[str] = ...,
+        steps: Optional[int] = None,
+        solo: bool = True,
+        plugins: Sequence[str] = ...,
+        recording: Optional[_PathLike] = None,
+    ) -> Evaluation:
+        """Arguments as ``evaluate``."""
+    @staticmethod
+    def from_bundle(data: bytes, plugins: Sequence[str] = ...) -> Evaluation:
+        """Rebuilds an evaluation from ``bundle()``'s bytes (plugins must exist at the same
+        paths here; ``plugins``: more to load first). Raises ``EvalError`` when this
+        ipgsim differs from the sender's, a plugin cannot be loaded, or the scene read
+        here is not the one sent."""
+    def bundle(self) -> bytes:
+        """The evaluation as JSON bytes: the texts of the scene, of every profile it
+        uses and of the recording; plugin paths; options; fingerprint."""
+    @property
+    def fingerprint(self) -> str:
+        """Identifies the evaluation in every record it writes."""
+    @property
+    def labels(self) -> List[str]:
+        """The variants' labels, in summary order."""
+    @property
+    def out(self) -> "os.PathLike[str]":
+        """The output folder (a ``pathlib.Path``)."""
+    def pairs(self) -> List[Tuple[int, int]]:
+        """Every (variant index, seed), in variant then seed order."""
+    def command_line(self) -> str:
+        """The ``ipgsim eval`` command that gives the same results."""
+    def run(self, pairs: Sequence[Tuple[int, int]], threads: Optional[int] = None) -> List[str]:
+        """Runs the pairs (GIL released; ``threads`` threads, default all cores): their
+        records as JSON lines, in the order given."""
+    def open(self) -> RecordsFolder:
+        """Opens the output folder: its lock (``EvalError`` when another evaluation writes
+        into it), the records there to resume, a refusal of another evaluation's."""
+
+@final
+class RecordsFolder:
+    """An evaluation's open output folder (``Evaluation.open()``), locked until
+    ``finish`` or ``close``."""
+
+    def pending(self) -> List[Tuple[int, int]]:
+        """The (variant index, seed) pairs not recorded yet."""
+    def append(self, lines: Sequence[str]) -> int:
+        """Appends records (as ``Evaluation.run`` returns them), one flushed line each;
+        skips pairs already recorded; ``EvalError`` for another evaluation's. Returns how
+        many were written."""
+    @property
+    def appended(self) -> int:
+        """Records appended since the folder was opened."""
+    def finish(self) -> Dict[str, Any]:
+        """Writes the summaries as the CLI does and releases the folder; returns what
+        ``evaluate`` returns."""
+    def close(self) -> None:
+        """Releases the folder without summaries (what was appended stays)."""

@@ -62,7 +62,7 @@ def parser() -> argparse.ArgumentParser:
     ray = p.add_argument_group("Ray")
     ray.add_argument("--ray", action="store_true", help="run the episodes as Ray tasks")
     ray.add_argument("--address", help="the Ray cluster (default: RAY_ADDRESS, else a new local one)")
-    ray.add_argument("--chunk", type=int, help="episodes per task (default: about 4 tasks per CPU)")
+    ray.add_argument("--chunk", type=int, help="episodes per task (default: guided, shrinking toward the end)")
     ray.add_argument("--max-retries", type=int, default=3,
                      help="times a task whose worker died is run again (default 3)")
     ray.add_argument("--num-cpus", type=int,

@@ -103,8 +103,18 @@ class _Progress:
         sys.stderr.flush()
 
 
-def _chunks(pairs: list, size: int) -> list:
-    return [pairs[i : i + size] for i in range(0, len(pairs), size)]
+def _chunks(pairs: list, size: Optional[int], cpus: int) -> list:
+    """Chunks of ``size`` pairs; without a size, guided: each chunk a quarter of what is
+    left per CPU (at most 32, at least 1), so that chunks shrink toward the end and no
+    CPU waits long on a big last chunk."""
+    if size is not None:
+        return [pairs[i : i + size] for i in range(0, len(pairs), size)]
+    out, i = [], 0
+    while i < len(pairs):
+        n = max(1, min(32, math.ceil((len(pairs) - i) / (4 * cpus))))
+        out.append(pairs[i : i + n])
+        i += n
+    return out
 
 
 def _cause(e: BaseException) -> BaseException:
@@ -138,7 +148,8 @@ def evaluate(
     profiles; ``seeds``: a range or ``(start, stop)``, default ``0..20``). ``address``:
     the cluster (``ray.init(address=...)``; default: the one this process is connected
     to, else ``RAY_ADDRESS``, else a new local one); ``chunk``: episodes per task
-    (default: about four tasks per CPU of the cluster, at most 32 episodes each);
+    (default: guided, a quarter of what is left per CPU, at most 32: chunks shrink to
+    single episodes toward the end, so that no CPU idles long behind a big last chunk);
     ``max_retries``: how often Ray runs a task again whose worker died;
     ``threads_per_task``: threads each task uses (a task asks Ray for that many CPUs);
     ``progress``: a bar on stderr (``True``), none (``False``), or a callable
@@ -187,15 +198,13 @@ def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads,
         started = True
     refs: list = []
     try:
-        if chunk is None:
-            cpus = max(1, int(_ray.cluster_resources().get("CPU", 1)))
-            chunk = max(1, min(32, math.ceil(len(pending) / (4 * cpus))))
+        cpus = max(1, int(_ray.cluster_resources().get("CPU", 1)) // threads)
         task = _ray.remote(_run_chunk).options(
             num_cpus=threads, max_retries=max_retries, name="ipgsim_eval_chunk"
         )
         bundle = _ray.put(ev.bundle())
         refs = [task.remote(bundle, ev.fingerprint, c, threads)
-                for c in _chunks(pending, chunk)]
+                for c in _chunks(pending, chunk, cpus)]
         bar = _Progress(len(pending), resumed, progress is True)
         done = 0
         while refs:

@@ -70,7 +70,7 @@ def test_package_reexports_are_in_the_stub():
         assert getattr(ipgsim, name) is getattr(_ipgsim, name)
 
 
-@pytest.mark.parametrize("cls", ["Scene", "Simulation", "BatchCore"])
+@pytest.mark.parametrize("cls", ["Scene", "Simulation", "BatchCore", "Evaluation", "RecordsFolder"])
 def test_stub_class_members_match_runtime(cls):
     node = _stub_top_level()[cls]
     assert isinstance(node, ast.ClassDef)
@@ -108,6 +108,10 @@ def _stub_params(fn: ast.FunctionDef) -> list:
         ("BatchCore", "render"),
         ("BatchCore", "__new__"),
         ("Simulation", "__new__"),
+        ("Evaluation", "__new__"),
+        ("Evaluation", "from_bundle"),
+        ("Evaluation", "run"),
+        ("RecordsFolder", "append"),
     ],
 )
 def test_stub_signatures_match_runtime(owner, name):
