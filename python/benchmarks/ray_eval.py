@@ -37,6 +37,7 @@ def main() -> None:
     p.add_argument("--cpus", type=int, default=2)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--chunk", type=int, default=None)
+    p.add_argument("--threads-per-task", type=int, default=1, help="0: all cores")
     p.add_argument("--cli", default=str(ROOT / "target" / "release" / "ipgsim"))
     a = p.parse_args()
     mixes = a.mix or ["ipg"]
@@ -60,7 +61,8 @@ def main() -> None:
 
         def on_ray() -> None:
             ipgsim_ray.evaluate(a.scene, mixes, (0, a.seeds), ray_out, agents=a.agents,
-                                solo=False, chunk=a.chunk, progress=False)
+                                solo=False, chunk=a.chunk, progress=False,
+                                threads_per_task=a.threads_per_task or None)
 
         # Alternate which goes first, so that a drift of the host falls on both.
         order = [("CLI", cli), ("Ray", on_ray)]

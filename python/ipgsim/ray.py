@@ -48,7 +48,7 @@ def _worker_name() -> str:
     return f"worker {socket.gethostname()} (pid {os.getpid()}{node})"
 
 
-def _run_chunk(bundle: bytes, fingerprint: str, pairs: list, threads: int) -> list:
+def _run_chunk(bundle: bytes, fingerprint: str, pairs: list, threads: Optional[int]) -> list:
     """One task: the records of ``pairs`` as JSON lines."""
     ev = _WORKER_EVALS.get(fingerprint)
     if ev is None:
@@ -137,7 +137,8 @@ def evaluate(
     recording: Optional[Union[str, os.PathLike]] = None,
     plugins: Iterable[str] = (),
     max_retries: int = 3,
-    threads_per_task: int = 1,
+    threads_per_task: Optional[int] = 1,
+    cpus_per_task: int = 1,
     progress: Union[bool, Callable[[int, int], Any]] = True,
     init_kwargs: Optional[dict] = None,
 ) -> dict:
@@ -151,7 +152,8 @@ def evaluate(
     (default: guided, a quarter of what is left per CPU, at most 32: chunks shrink to
     single episodes toward the end, so that no CPU idles long behind a big last chunk);
     ``max_retries``: how often Ray runs a task again whose worker died;
-    ``threads_per_task``: threads each task uses (a task asks Ray for that many CPUs);
+    ``threads_per_task``: threads each task runs its episodes on (``None``: as many as
+    its machine has cores); ``cpus_per_task``: the CPUs a task asks Ray for;
     ``progress``: a bar on stderr (``True``), none (``False``), or a callable
     ``progress(done, total)``.
     """
@@ -159,8 +161,10 @@ def evaluate(
         raise ValueError(f"chunk: at least 1 episode per task (got {chunk})")
     if max_retries < 0:
         raise ValueError(f"max_retries: at least 0 (got {max_retries})")
-    if threads_per_task < 1:
-        raise ValueError(f"threads_per_task: at least 1 (got {threads_per_task})")
+    if threads_per_task is not None and threads_per_task < 1:
+        raise ValueError(f"threads_per_task: at least 1 or None (got {threads_per_task})")
+    if cpus_per_task < 1:
+        raise ValueError(f"cpus_per_task: at least 1 (got {cpus_per_task})")
     # Read and check everything here, before any task exists.
     ev = _ipgsim.Evaluation(
         str(scene),
@@ -184,13 +188,13 @@ def evaluate(
         resumed = len(ev.pairs()) - len(pending)
         if pending:
             _run(ev, folder, pending, resumed, address, chunk, max_retries,
-                 threads_per_task, progress, init_kwargs or {})
+                 threads_per_task, cpus_per_task, progress, init_kwargs or {})
         return folder.finish()
     finally:
         folder.close()
 
 
-def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads,
+def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads, task_cpus,
          progress, init_kwargs) -> None:
     started = False
     if not _ray.is_initialized():
@@ -198,13 +202,18 @@ def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads,
         started = True
     refs: list = []
     try:
-        cpus = max(1, int(_ray.cluster_resources().get("CPU", 1)) // threads)
+        cpus = max(1, int(_ray.cluster_resources().get("CPU", 1)) // task_cpus)
         task = _ray.remote(_run_chunk).options(
-            num_cpus=threads, max_retries=max_retries, name="ipgsim_eval_chunk"
+            num_cpus=task_cpus, max_retries=max_retries, name="ipgsim_eval_chunk"
         )
         bundle = _ray.put(ev.bundle())
-        refs = [task.remote(bundle, ev.fingerprint, c, threads)
-                for c in _chunks(pending, chunk, cpus)]
+        chunks = _chunks(pending, chunk, cpus)
+        # The last chunks run when CPUs start to fall idle: those may use every core of
+        # their machine (the IPG planner solves its initialisations in parallel), so the
+        # run's tail is not one single-threaded episode after another.
+        tail = len(chunks) - cpus if chunk is None and threads == 1 else len(chunks)
+        refs = [task.remote(bundle, ev.fingerprint, c, threads if k < tail else None)
+                for k, c in enumerate(chunks)]
         bar = _Progress(len(pending), resumed, progress is True)
         done = 0
         while refs:
