@@ -121,3 +121,25 @@ def test_the_folder_appends_once_and_writes_the_clis_summaries(scene_dir, tmp_pa
     assert again["markdown"] == report["markdown"]
     for name in ("summary.md", "summary.csv", "summary.svg"):
         assert (other_cwd / "parts" / name).read_bytes() == (tmp_path / "parts" / name).read_bytes()
+
+
+def test_python_m_ipgsim_eval_is_the_cli(run_cli, tmp_path):
+    """``python -m ipgsim.eval`` without ``--ray``: the CLI's arguments, files and output."""
+    args = ["hallway_wide", "--mix", "blind,orca", "--mix", "orca", "--agents", "2",
+            "--seeds", "3..=5", "--steps", "50", "--out", "out"]
+    (tmp_path / "cli").mkdir()
+    (tmp_path / "py").mkdir()
+    run_cli("eval", *args, cwd=tmp_path / "cli")
+    r = subprocess.run([sys.executable, "-m", "ipgsim.eval", *args], cwd=tmp_path / "py",
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    for name in ("summary.md", "summary.csv", "summary.svg"):
+        assert (tmp_path / "py" / "out" / name).read_bytes() == (tmp_path / "cli" / "out" / name).read_bytes()
+    assert r.stdout == (tmp_path / "py" / "out" / "summary.md").read_text()
+    # Bad arguments: a usage error; a bad scene: its location, exit 2.
+    bad = subprocess.run([sys.executable, "-m", "ipgsim.eval", "hallway_wide", "--seeds", "5..5",
+                          "--out", "o"], cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode == 2 and "holds no seed" in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "ipgsim.eval", "no_such_scene", "--out", "o"],
+                         cwd=tmp_path, capture_output=True, text=True)
+    assert bad.returncode == 2 and "no such scene file" in bad.stderr and not (tmp_path / "o").exists()
