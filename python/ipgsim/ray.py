@@ -16,6 +16,9 @@ lines in ``episodes.jsonl``; running it again runs only what is missing.
 
 from __future__ import annotations
 
+import collections
+import hashlib
+import json
 import math
 import os
 import socket
@@ -33,9 +36,11 @@ except ImportError:  # pragma: no cover - exercised only without Ray
 
 __all__ = ["evaluate"]
 
-# Workers keep the evaluations they rebuilt, by fingerprint: a worker process serves many
-# chunks of one evaluation and reads its scene once.
-_WORKER_EVALS: dict = {}
+# Workers keep the few evaluations they rebuilt last, by the bundle's digest (not the
+# fingerprint: two evaluations of the same scene and profiles with other mixes share
+# one): a worker process serves many chunks of one evaluation and reads its scene once.
+_WORKER_EVALS: "collections.OrderedDict[str, Any]" = collections.OrderedDict()
+_WORKER_EVALS_KEPT = 4
 
 
 def _worker_name() -> str:
@@ -48,15 +53,19 @@ def _worker_name() -> str:
     return f"worker {socket.gethostname()} (pid {os.getpid()}{node})"
 
 
-def _run_chunk(bundle: bytes, fingerprint: str, pairs: list, threads: Optional[int]) -> list:
-    """One task: the records of ``pairs`` as JSON lines."""
-    ev = _WORKER_EVALS.get(fingerprint)
+def _run_chunk(bundle: bytes, digest: str, pairs: list, threads: Optional[int]) -> list:
+    """One task: the records of ``pairs`` as JSON lines. ``digest`` identifies ``bundle``."""
+    ev = _WORKER_EVALS.get(digest)
     if ev is None:
         try:
             ev = _ipgsim.Evaluation.from_bundle(bundle)
         except (SceneError, EvalError) as e:
             raise EvalError(f"{_worker_name()}: {e}") from None
-        _WORKER_EVALS[fingerprint] = ev
+        _WORKER_EVALS[digest] = ev
+        while len(_WORKER_EVALS) > _WORKER_EVALS_KEPT:
+            _WORKER_EVALS.popitem(last=False)
+    else:
+        _WORKER_EVALS.move_to_end(digest)
     try:
         return ev.run([tuple(p) for p in pairs], threads=threads)
     except SceneError as e:
@@ -206,14 +215,20 @@ def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads, tas
         task = _ray.remote(_run_chunk).options(
             num_cpus=task_cpus, max_retries=max_retries, name="ipgsim_eval_chunk"
         )
-        bundle = _ray.put(ev.bundle())
+        data = ev.bundle()
+        digest = hashlib.sha256(data).hexdigest()
+        bundle = _ray.put(data)
         chunks = _chunks(pending, chunk, cpus)
         # The last chunks run when CPUs start to fall idle: those may use every core of
         # their machine (the IPG planner solves its initialisations in parallel), so the
         # run's tail is not one single-threaded episode after another.
         tail = len(chunks) - cpus if chunk is None and threads == 1 else len(chunks)
-        refs = [task.remote(bundle, ev.fingerprint, c, threads if k < tail else None)
-                for k, c in enumerate(chunks)]
+        refs, asked = [], {}
+        for k, c in enumerate(chunks):
+            ref = task.remote(bundle, digest, c, threads if k < tail else None)
+            refs.append(ref)
+            asked[ref] = c
+        labels = ev.labels
         bar = _Progress(len(pending), resumed, progress is True)
         done = 0
         while refs:
@@ -230,6 +245,11 @@ def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads, tas
                     raise EvalError(
                         f"an evaluation task was lost after {max_retries} retries: {e}"
                     ) from None
+                got = [(r["variant"], r["seed"]) for r in map(json.loads, lines)]
+                if got != [(labels[v], seed) for v, seed in asked.pop(r)]:
+                    raise EvalError(
+                        f"a task returned other episodes than it was given: {got[:3]}..."
+                    )
                 folder.append(lines)
                 done += len(lines)
                 bar.update(len(lines))

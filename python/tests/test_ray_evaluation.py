@@ -167,3 +167,14 @@ def test_a_plugin_missing_on_a_worker_names_the_worker(cluster, tmp_path):
     m = str(e.value)
     assert f"worker {socket.gethostname()}" in m
     assert "/no/such/dir/libsocial_force.so" in m and "cannot be loaded here" in m
+
+
+def test_workers_kept_from_an_earlier_evaluation_run_the_new_one(cluster, tmp_path):
+    """Two evaluations with the same scene and profiles but the mixes in another order
+    share a fingerprint; the workers that served the first must run the second's."""
+    kw = dict(seeds=(0, 4), agents=2, steps=40, progress=False, solo=False)
+    a = ipgsim_ray.evaluate("hallway_wide", ["orca", "blind"], out=tmp_path / "a", **kw)
+    b = ipgsim_ray.evaluate("hallway_wide", ["blind", "orca"], out=tmp_path / "b", **kw)
+    assert [r["variant"] for r in a["summary"]] == ["orca", "blind"]
+    assert [r["variant"] for r in b["summary"]] == ["blind", "orca"]
+    assert records(tmp_path / "a") == records(tmp_path / "b")
