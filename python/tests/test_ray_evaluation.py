@@ -170,11 +170,17 @@ def test_a_plugin_missing_on_a_worker_names_the_worker(cluster, tmp_path):
 
 
 def test_workers_kept_from_an_earlier_evaluation_run_the_new_one(cluster, tmp_path):
-    """Two evaluations with the same scene and profiles but the mixes in another order
-    share a fingerprint; the workers that served the first must run the second's."""
+    """Evaluations of the same scene and profiles share a fingerprint whatever their mixes
+    and ablations; workers that served one must run the next one's variants."""
     kw = dict(seeds=(0, 4), agents=2, steps=40, progress=False, solo=False)
-    a = ipgsim_ray.evaluate("hallway_wide", ["orca", "blind"], out=tmp_path / "a", **kw)
-    b = ipgsim_ray.evaluate("hallway_wide", ["blind", "orca"], out=tmp_path / "b", **kw)
-    assert [r["variant"] for r in a["summary"]] == ["orca", "blind"]
-    assert [r["variant"] for r in b["summary"]] == ["blind", "orca"]
-    assert records(tmp_path / "a") == records(tmp_path / "b")
+    a = ipgsim_ray.evaluate("hallway_wide", ["orca,blind"], out=tmp_path / "a", **kw)
+    b = ipgsim_ray.evaluate("hallway_wide", ["blind", "orca"], out=tmp_path / "b",
+                            ablate=["deadlock"], **kw)
+    assert [r["variant"] for r in a["summary"]] == ["orca,blind"]
+    assert [r["variant"] for r in b["summary"]] == ["blind", "blind -deadlock", "orca", "orca -deadlock"]
+    # Planners without the strategy are unchanged by ablating it: the same episodes.
+    by = {(r["variant"], r["seed"]): r["agents"] for r in map(json.loads, records(tmp_path / "b"))}
+    for v in ("blind", "orca"):
+        for seed in range(4):
+            assert by[(v, seed)] == by[(f"{v} -deadlock", seed)]
+    assert b["ran"] == 16
