@@ -95,7 +95,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 ablate=args.ablate, steps=args.steps, solo=not args.no_solo,
                 threads=args.threads, plugins=args.plugin, recording=args.recording,
             )
-    except (ipgsim.SceneError, ipgsim.EvalError) as e:
+    except (ipgsim.SceneError, ipgsim.EvalError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(report["markdown"], end="")
