@@ -309,6 +309,7 @@ def evaluate(
     plugins: Sequence[str] = ...,
     progress: Optional[Callable[[int, int], Any]] = None,
     recording: Optional[_PathLike] = None,
+    replays: Optional[Literal["none", "failures", "all"]] = None,
 ) -> Dict[str, Any]:
     """``ipgsim eval``: runs every mix (and each ablation) on every seed of ``seeds``
     (a step-1 ``range`` or ``(start, stop)``; default ``(0, 20)``), appending to ``out/episodes.jsonl`` (episodes already there are
@@ -317,7 +318,9 @@ def evaluate(
     list of profiles (empty: the scene's own agents); ``progress``: called as
     ``progress(done, total)`` after each episode. ``recording``: replay this
     recording instead of sampling (``--recording``; agents also scored by ADE/FDE).
-    Returns ``ran``, ``resumed``, ``summary`` (one dict per variant) and ``markdown``."""
+    ``replays``: ``"failures"`` or ``"all"`` keeps replays of those episodes in
+    ``out/replays/`` (``--replays``). Returns ``ran``, ``resumed``, ``summary`` (one dict
+    per variant), ``markdown`` and, with replays, ``replays`` (the index page)."""
 
 @final
 class Evaluation:
@@ -385,8 +388,8 @@ class RecordsFolder:
     @property
     def appended(self) -> int:
         """Records appended since the folder was opened."""
-    def finish(self) -> Dict[str, Any]:
-        """Writes the summaries as the CLI does and releases the folder; returns what
-        ``evaluate`` returns."""
+    def finish(self, replays: Optional[Literal["none", "failures", "all"]] = None) -> Dict[str, Any]:
+        """Writes the summaries as the CLI does and releases the folder; ``replays`` as
+        ``evaluate``'s (simulated again here). Returns what ``evaluate`` returns."""
     def close(self) -> None:
         """Releases the folder without summaries (what was appended stays)."""

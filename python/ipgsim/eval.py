@@ -55,6 +55,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--no-solo", action="store_true",
                    help="skip the solo runs behind the extra_time metric")
     p.add_argument("--recording", help="replay this recording instead of sampling")
+    p.add_argument("--replays", choices=["none", "failures", "all"], default="none",
+                   help="keep replays (with recorded plans) of these episodes in DIR/replays/")
     p.add_argument("--plugin", action="append", default=[],
                    help="load a planner plugin library (repeatable)")
     p.add_argument("--threads", type=int,
@@ -85,8 +87,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             report = ipgsim_ray.evaluate(
                 args.scene, mixes, seeds, args.out, agents=args.agents, ablate=args.ablate,
                 address=args.address, chunk=args.chunk, steps=args.steps,
-                solo=not args.no_solo, recording=args.recording, plugins=args.plugin,
-                max_retries=args.max_retries, threads_per_task=args.threads or 1,
+                solo=not args.no_solo, recording=args.recording, replays=args.replays,
+                plugins=args.plugin, max_retries=args.max_retries, threads_per_task=args.threads or 1,
                 init_kwargs=init,
             )
         else:
@@ -94,6 +96,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 args.scene, args.out, mixes=mixes, agents=args.agents, seeds=seeds,
                 ablate=args.ablate, steps=args.steps, solo=not args.no_solo,
                 threads=args.threads, plugins=args.plugin, recording=args.recording,
+                replays=args.replays,
             )
     except (ipgsim.SceneError, ipgsim.EvalError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -144,6 +144,7 @@ def evaluate(
     steps: Optional[int] = None,
     solo: bool = True,
     recording: Optional[Union[str, os.PathLike]] = None,
+    replays: Optional[str] = None,
     plugins: Iterable[str] = (),
     max_retries: int = 3,
     threads_per_task: Optional[int] = 1,
@@ -164,10 +165,13 @@ def evaluate(
     ``threads_per_task``: threads each task runs its episodes on (``None``: as many as
     its machine has cores); ``cpus_per_task``: the CPUs a task asks Ray for;
     ``progress``: a bar on stderr (``True``), none (``False``), or a callable
-    ``progress(done, total)``.
+    ``progress(done, total)``; ``replays``: ``"failures"`` or ``"all"`` keeps replays of
+    those episodes in ``out/replays/`` (simulated again at the driver, as ``--replays``).
     """
     if chunk is not None and chunk < 1:
         raise ValueError(f"chunk: at least 1 episode per task (got {chunk})")
+    if replays not in (None, "none", "failures", "all"):
+        raise ValueError(f"replays: `{replays}` is not one of none, failures, all")
     if max_retries < 0:
         raise ValueError(f"max_retries: at least 0 (got {max_retries})")
     if threads_per_task is not None and threads_per_task < 1:
@@ -198,7 +202,7 @@ def evaluate(
         if pending:
             _run(ev, folder, pending, resumed, address, chunk, max_retries,
                  threads_per_task, cpus_per_task, progress, init_kwargs or {})
-        return folder.finish()
+        return folder.finish(replays=replays)
     finally:
         folder.close()
 

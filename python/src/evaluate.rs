@@ -5,8 +5,6 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::errors;
-
 pub(crate) fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>> {
     threads
         .map(|t| {
@@ -24,10 +22,11 @@ pub(crate) fn pool(threads: Option<usize>) -> PyResult<Option<rayon::ThreadPool>
 /// `summary.svg`. `mixes`: one entry per variant, each a comma-separated string or a
 /// list of profiles (empty: the scene's own agents); `progress`: called as
 /// `progress(done, total)` after each episode; `recording`: replay this recording instead
-/// of sampling (as `--recording`). Returns `ran`, `resumed`, `summary` (one dict per
-/// variant) and `markdown`.
+/// of sampling (as `--recording`); `replays`: `"failures"` or `"all"` keeps replays of
+/// those episodes in `out/replays/` (as `--replays`). Returns `ran`, `resumed`, `summary`
+/// (one dict per variant), `markdown` and, with replays, `replays` (the index page).
 #[pyfunction]
-#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = None, ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None, recording = None))]
+#[pyo3(signature = (scene, out, *, mixes = Vec::new(), agents = None, seeds = None, ablate = Vec::new(), steps = None, solo = true, threads = None, plugins = Vec::new(), progress = None, recording = None, replays = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate<'py>(
     py: Python<'py>,
@@ -43,7 +42,9 @@ pub fn evaluate<'py>(
     plugins: Vec<String>,
     progress: Option<Py<PyAny>>,
     recording: Option<PathBuf>,
+    replays: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let keep = crate::evaluation::keep_replays(replays.as_deref())?;
     let parsed = parse_mixes(&mixes)?;
     let seeds = parse_seeds(seeds)?;
     let registry = crate::scene::registry(&plugins)?;
@@ -70,15 +71,28 @@ pub fn evaluate<'py>(
         ..Default::default()
     };
     let pool = pool(threads)?;
-    let report = py.detach(|| match &pool {
-        Some(p) => p.install(|| ipgsim::eval::evaluate(&opts)),
-        None => ipgsim::eval::evaluate(&opts),
-    });
-    let report = report.map_err(|e| match e {
-        ipgsim::eval::EvalError::BadInput(s) => errors::scene(s),
-        other => errors::EvalError::new_err(other.to_string()),
-    })?;
-    report_dict(py, &report)
+    let run = || {
+        let report = ipgsim::eval::evaluate(&opts)?;
+        let written = match keep {
+            ipgsim::output::eval_replays::KeepReplays::None => None,
+            _ => {
+                let eval = ipgsim::eval::Evaluation::prepare(&opts)?;
+                ipgsim::output::eval_replays::write_eval_replays(&eval, &report.records, keep)?
+            }
+        };
+        Ok::<_, ipgsim::eval::EvalError>((report, written))
+    };
+    let (report, written) = py
+        .detach(|| match &pool {
+            Some(p) => p.install(run),
+            None => run(),
+        })
+        .map_err(crate::evaluation::eval_err)?;
+    let d = report_dict(py, &report)?;
+    if let Some(w) = written {
+        d.set_item("replays", w.index)?;
+    }
+    Ok(d)
 }
 
 /// `mixes` as the CLI reads `--mix`: each a comma-separated string or a list of names.

@@ -10,10 +10,24 @@ use std::sync::Arc;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
+use ipgsim::output::eval_replays::{KeepReplays, write_eval_replays};
+
 use crate::errors;
 use crate::evaluate::{parse_mixes, parse_seeds, report_dict};
 
-fn eval_err(e: ipgsim::eval::EvalError) -> PyErr {
+/// `replays` as `--replays` reads it: `None`/`"none"`, `"failures"`, `"all"`.
+pub(crate) fn keep_replays(replays: Option<&str>) -> PyResult<KeepReplays> {
+    match replays {
+        None | Some("none") => Ok(KeepReplays::None),
+        Some("failures") => Ok(KeepReplays::Failures),
+        Some("all") => Ok(KeepReplays::All),
+        Some(other) => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "replays: `{other}` is not one of none, failures, all"
+        ))),
+    }
+}
+
+pub(crate) fn eval_err(e: ipgsim::eval::EvalError) -> PyErr {
     match e {
         ipgsim::eval::EvalError::BadInput(s) => errors::scene(s),
         other => errors::EvalError::new_err(other.to_string()),
@@ -217,16 +231,33 @@ impl RecordsFolder {
             .map_or(0, ipgsim::eval::RecordsFolder::appended)
     }
 
-    /// Writes the summaries (as the CLI) and releases the folder: returns the dict
-    /// `ipgsim.evaluate` returns.
-    fn finish<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Writes the summaries (as the CLI) and releases the folder; with `replays`
+    /// (`"failures"` or `"all"`, as `--replays`) also a replay of each such episode in
+    /// `OUT/replays/` (simulated again here). Returns the dict `ipgsim.evaluate` returns.
+    #[pyo3(signature = (replays = None))]
+    fn finish<'py>(
+        &mut self,
+        py: Python<'py>,
+        replays: Option<String>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let keep = keep_replays(replays.as_deref())?;
         let folder = self
             .folder
             .take()
             .ok_or_else(|| errors::EvalError::new_err("the records folder is closed"))?;
         let eval = self.eval.clone();
-        let report = py.detach(|| folder.finish(&eval)).map_err(eval_err)?;
-        report_dict(py, &report)
+        let (report, written) = py
+            .detach(|| {
+                let report = folder.finish(&eval)?;
+                let written = write_eval_replays(&eval, &report.records, keep)?;
+                Ok((report, written))
+            })
+            .map_err(eval_err)?;
+        let d = report_dict(py, &report)?;
+        if let Some(w) = written {
+            d.set_item("replays", w.index)?;
+        }
+        Ok(d)
     }
 
     /// Releases the folder without writing summaries (what was appended stays).

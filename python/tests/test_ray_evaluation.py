@@ -184,3 +184,25 @@ def test_workers_kept_from_an_earlier_evaluation_run_the_new_one(cluster, tmp_pa
         for seed in range(4):
             assert by[(v, seed)] == by[(f"{v} -deadlock", seed)]
     assert b["ran"] == 16
+
+
+def test_replays_as_the_cli(cluster, ipgsim_cli, tmp_path):
+    """``replays="failures"``: the CLI's replay pages, index and summary section."""
+    args = ["hallway_wide", "--mix", "blind", "--agents", "2", "--seeds", "0..4", "--steps", "60",
+            "--replays", "failures", "--out", "out"]
+    (tmp_path / "cli").mkdir()
+    (tmp_path / "ray").mkdir()
+    r = subprocess.run([str(ipgsim_cli), "eval", *args], cwd=tmp_path / "cli", capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, "-m", "ipgsim.eval", *args, "--ray", "--address", cluster],
+                       cwd=tmp_path / "ray", capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    cli, on_ray = tmp_path / "cli" / "out", tmp_path / "ray" / "out"
+    pages = sorted(p.name for p in (cli / "replays").iterdir())
+    assert "index.html" in pages and len(pages) >= 2, pages  # blind agents collide
+    assert sorted(p.name for p in (on_ray / "replays").iterdir()) == pages
+    for name in pages:
+        assert (on_ray / "replays" / name).read_bytes() == (cli / "replays" / name).read_bytes(), name
+    assert files(on_ray) == files(cli)
+    assert "## Replays" in (on_ray / "summary.md").read_text()

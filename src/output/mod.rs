@@ -3,6 +3,7 @@
 //! Every file is written whole or not at all: content goes to a temporary file
 //! beside the target, which is renamed over it only once complete.
 
+pub mod eval_replays;
 pub mod fit_svg;
 pub mod gif;
 pub mod mcap;
