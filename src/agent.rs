@@ -99,4 +99,8 @@ pub struct AgentSpec {
     /// Whether its planner reacts to others (`PlannerConfig::reacts_to_others`); others
     /// observe it. Default (scenes): from the planner.
     pub reactive: bool,
+    /// The step at which it enters the scene (a scene's `start.time` in steps). Until
+    /// then it waits at its start, absent: nobody sees or touches it and it does not
+    /// plan. 0 (the default): present from the start.
+    pub enter_step: u64,
 }

@@ -152,8 +152,8 @@ class Simulation:
     def goals(self) -> npt.NDArray[np.float64]:
         """Goals, ``(n, 2)`` float64 (m)."""
     @property
-    def status(self) -> List[Literal["active", "at_goal", "removed", "frozen"]]:
-        """Each agent's status: ``active``, ``at_goal``, ``removed`` or ``frozen``."""
+    def status(self) -> List[Literal["active", "reached", "frozen", "removed", "waiting"]]:
+        """Each agent's status: ``active``, ``reached``, ``frozen``, ``removed`` or ``waiting`` (to enter)."""
     def outcomes(self) -> List[_Outcome]:
         """Each agent's outcome so far: ``reached``, ``collided`` or ``timeout``."""
     def outcome(self, i: int) -> _Outcome:

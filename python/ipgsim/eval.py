@@ -63,7 +63,7 @@ def parser() -> argparse.ArgumentParser:
                    help="without --ray: worker threads (default all cores); with --ray: threads per task (default 1)")
     ray = p.add_argument_group("Ray")
     ray.add_argument("--ray", action="store_true", help="run the episodes as Ray tasks")
-    ray.add_argument("--address", help="the Ray cluster (default: RAY_ADDRESS, else a new local one)")
+    ray.add_argument("--address", help="the Ray cluster (default: RAY_ADDRESS, else the one `ray start` started here, else a new local one)")
     ray.add_argument("--chunk", type=int, help="episodes per task (default: guided, shrinking toward the end)")
     ray.add_argument("--max-retries", type=int, default=3,
                      help="times a task whose worker died is run again (default 3)")

@@ -158,7 +158,8 @@ def evaluate(
     Arguments as ``ipgsim.evaluate`` (``mixes``: comma-separated strings or lists of
     profiles; ``seeds``: a range or ``(start, stop)``, default ``0..20``). ``address``:
     the cluster (``ray.init(address=...)``; default: the one this process is connected
-    to, else ``RAY_ADDRESS``, else a new local one); ``chunk``: episodes per task
+    to, else as ``ray.init()`` finds one: ``RAY_ADDRESS``, the cluster ``ray start``
+    started on this machine, else a new local one); ``chunk``: episodes per task
     (default: guided, a quarter of what is left per CPU, at most 32: chunks shrink to
     single episodes toward the end, so that no CPU idles long behind a big last chunk);
     ``max_retries``: how often Ray runs a task again whose worker died;
@@ -249,7 +250,7 @@ def _run(ev, folder, pending, resumed, address, chunk, max_retries, threads, tas
                     raise EvalError(
                         f"an evaluation task was lost after {max_retries} retries: {e}"
                     ) from None
-                got = [(r["variant"], r["seed"]) for r in map(json.loads, lines)]
+                got = [(rec["variant"], rec["seed"]) for rec in map(json.loads, lines)]
                 if got != [(labels[v], seed) for v, seed in asked.pop(r)]:
                     raise EvalError(
                         f"a task returned other episodes than it was given: {got[:3]}..."

@@ -177,7 +177,7 @@ impl Simulation {
             .collect();
         Ok(PyArray2::from_vec2(py, &rows)?)
     }
-    /// Each agent's status: `active`, `at_goal`, `removed` or `frozen`.
+    /// Each agent's status: `active`, `reached`, `frozen`, `removed` or `waiting` (to enter).
     #[getter]
     fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json_to_py(py, &self.lock().world().status)

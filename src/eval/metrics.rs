@@ -180,7 +180,10 @@ pub fn agent_results(
             let start = samples.first().map_or(Vec2::zeros(), |s| s.position);
             let route_length = route_length(scene, start, a.spec.goal.position(), a.spec.radius);
             let outcome = sim.outcome(a.spec.id);
-            let time_to_goal = m.reached_step.map(|s| s as f64 * dt);
+            // From its entry: the time it took, not the time it arrived.
+            let time_to_goal = m
+                .reached_step
+                .map(|s| s.saturating_sub(a.spec.enter_step) as f64 * dt);
             let alone = time_alone.get(i).copied().flatten();
             AgentResult {
                 name: a.spec.name.clone(),

@@ -334,10 +334,11 @@ pub(super) fn time_alone(
     let s = scene.variant(&alone, &format!("{}#alone{i}", scene.source))?;
     let mut sim = s.simulation()?;
     sim.run(|_| {});
+    let entered = s.agents[0].spec.enter_step;
     Ok(sim.metrics()[0]
         .reached_step
         .filter(|_| sim.metrics()[0].collided_step.is_none())
-        .map(|k| k as f64 * s.settings.dt))
+        .map(|k| k.saturating_sub(entered) as f64 * s.settings.dt))
 }
 
 /// `ipgsim eval`: runs every variant on every seed (in parallel; episodes already in

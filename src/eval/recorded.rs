@@ -64,8 +64,9 @@ fn labels(tracks: &[ResampledTrack]) -> String {
 
 /// `scene` with its agents starting where, heading where and as fast as `rec` starts
 /// them, bound for their recorded last positions, running for the recording's steps (on
-/// `rec`'s grid, which must be the scene's `dt`). Every agent must be recorded from the
-/// first step. The result's agents are in the scene's order.
+/// `rec`'s grid, which must be the scene's `dt`). An agent recorded from a later step on
+/// enters the scene at that step (`start.time`). The result's agents are in the scene's
+/// order.
 pub fn recorded_scene(scene: &Scene, rec: &Resampled, source: &str) -> Result<Scene, SceneError> {
     Ok(set_going(scene, rec, source)?.0)
 }
@@ -86,17 +87,6 @@ pub fn set_going(
             ),
         ));
     }
-    if let Some(late) = rec.tracks.iter().find(|t| t.first_step > 0) {
-        return Err(SceneError::unlocated(
-            source,
-            "agents",
-            format!(
-                "recorded agent `{}` enters {:.2} s after the recording starts; agents that enter later are not supported yet (cut the recording to a time all are present)",
-                late.agent,
-                late.first_step as f64 * rec.dt
-            ),
-        ));
-    }
     let matched = match_agents(scene, rec, source)?;
     let mut file = scene.file.clone();
     for (track, &k) in rec.tracks.iter().zip(&matched) {
@@ -106,6 +96,8 @@ pub fn set_going(
         entry.start.heading = Some(first.theta);
         entry.start.speed = Some(first.v);
         entry.start.velocity = None;
+        // An agent recorded from later on enters then, where it was first recorded.
+        entry.start.time = (track.first_step > 0).then_some(track.first_step as f64 * rec.dt);
         entry.goal.position = [last.x, last.y];
     }
     file.max_steps = (rec.steps().saturating_sub(1)) as u64;
@@ -271,7 +263,7 @@ impl Replayed {
     }
 
     /// Checks variant `spec` against the recording before anything runs: one agent per
-    /// track, `--agents` (if given) equal to it, every agent present from the start.
+    /// track, `--agents` (if given) equal to it.
     pub fn check(
         &self,
         scene: &Scene,

@@ -117,6 +117,7 @@ pub fn sample(scene: &Scene, spec: &SampleSpec, seed: u64) -> Result<SceneFile, 
                     heading: None,
                     speed: None,
                     velocity: None,
+                    time: None,
                 },
                 goal: GoalEntry {
                     position: [0.0, 0.0],
@@ -341,6 +342,8 @@ fn configuration(
             heading: None,
             speed: None,
             velocity: None,
+            // A template entering later still does.
+            time: e.start.time,
         };
         e.goal = GoalEntry {
             position: [goal.x, goal.y],

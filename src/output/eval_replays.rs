@@ -31,7 +31,7 @@ pub enum KeepReplays {
 /// The replays of an evaluation: `DIR/replays/`.
 pub const REPLAYS_DIR: &str = "replays";
 
-/// What [`eval_replays`] wrote.
+/// What [`write_eval_replays`] wrote.
 #[derive(Debug, Clone)]
 pub struct ReplaysWritten {
     /// The replay pages, in summary order.

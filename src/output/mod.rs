@@ -168,7 +168,10 @@ impl EpisodeReport {
                     planner: a.planner_type().to_string(),
                     profile: a.profile.clone(),
                     outcome: sim.outcome(a.spec.id),
-                    time_to_goal: m.reached_step.map(|s| s as f64 * dt),
+                    // From its entry: the time it took, not the time it arrived.
+                    time_to_goal: m
+                        .reached_step
+                        .map(|s| s.saturating_sub(a.spec.enter_step) as f64 * dt),
                     path_length: m.path_length,
                     min_clearance: finite(m.min_clearance()),
                     min_agent_clearance: finite(m.min_agent_clearance),

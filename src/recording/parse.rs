@@ -235,7 +235,8 @@ pub(super) fn csv(text: &str, source: &str) -> Result<Recording, RecordingError>
                 .map(|(col, text)| number(text, name, source, line, *col))
                 .transpose()
         };
-        if get("status").is_some_and(|(_, s)| s == "removed") {
+        // Not in the scene at that time (gone, or yet to enter).
+        if get("status").is_some_and(|(_, s)| s == "removed" || s == "waiting") {
             continue;
         }
         let (t, x, y) = (num("time")?, num("x")?, num("y")?);

@@ -237,6 +237,10 @@ pub struct StartEntry {
     /// Initial velocity `[vx, vy]` (m/s), instead of heading and speed (holonomic agents).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<[f64; 2]>,
+    /// When the agent enters the scene (s, rounded to whole steps): until then it waits
+    /// at its start, absent (not seen, not touched, not planning). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
 }
 
 /// Goal as written.

@@ -311,6 +311,30 @@ impl Resolver<'_> {
         Ok(())
     }
 
+    /// `start.time` in whole steps: a finite time >= 0 within the episode.
+    fn enter_step(&self, i: usize, e: &AgentEntry, file: &SceneFile) -> Result<u64, SceneError> {
+        let Some(t) = e.start.time else {
+            return Ok(0);
+        };
+        let path = format!("agents[{i}].start.time");
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(self.err(path, format!("must be a time >= 0 s (got {t})")));
+        }
+        // A bad dt is reported by the header's checks.
+        let dt = file.dt.clamp(MIN_DT, MAX_DT);
+        let k = (t / dt).round();
+        if k > file.max_steps as f64 {
+            return Err(self.err(
+                path,
+                format!(
+                    "{t} s is after the episode's end ({} steps of {dt} s): the agent would never enter",
+                    file.max_steps
+                ),
+            ));
+        }
+        Ok(k as u64)
+    }
+
     pub(super) fn check_perception(&self, path: &str, p: &Perception) -> Result<(), SceneError> {
         self.positive(&format!("{path}.range"), p.range)?;
         if !(p.behind_radius >= 0.0) {
@@ -386,6 +410,7 @@ impl Resolver<'_> {
                 goal,
                 perception,
                 reactive: planner.reacts_to_others(),
+                enter_step: self.enter_step(i, e, file)?,
             },
             start,
             planner,

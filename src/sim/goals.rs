@@ -59,10 +59,21 @@ pub(super) fn check_goals(
     all_at_goal
 }
 
+/// Agents whose entry step has come enter: they are active from this step on (seen,
+/// touched and planning), where they waited.
+pub(super) fn enter_waiting(world: &mut World) {
+    let step = world.step;
+    for (spec, status) in world.agents.iter().zip(world.status.iter_mut()) {
+        if *status == AgentStatus::Waiting && spec.enter_step <= step {
+            *status = AgentStatus::Active;
+        }
+    }
+}
+
 /// Why the episode ends after this step, if it does, in this order: a contact began
 /// under `on_collision: stop`, a planner failed under `on_planner_error: stop`, no agent
-/// is active (under `on_goal: continue`: every active agent is at its goal), or
-/// `max_steps` were taken.
+/// is active and none is still to enter (under `on_goal: continue`: every active agent
+/// is at its goal and none is to enter), or `max_steps` were taken.
 pub(super) fn end_of_episode(
     settings: &SimSettings,
     world: &World,
@@ -74,8 +85,9 @@ pub(super) fn end_of_episode(
         Some(EndReason::Collision)
     } else if planner_failed && settings.on_planner_error == OnPlannerError::Stop {
         Some(EndReason::PlannerError)
-    } else if !world.status.contains(&AgentStatus::Active)
-        || (settings.on_goal == OnGoal::Continue && all_at_goal)
+    } else if !world.status.contains(&AgentStatus::Waiting)
+        && (!world.status.contains(&AgentStatus::Active)
+            || (settings.on_goal == OnGoal::Continue && all_at_goal))
     {
         Some(EndReason::AllDone)
     } else if world.step >= settings.max_steps {

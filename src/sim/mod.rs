@@ -106,13 +106,20 @@ impl Simulation {
                 .collect::<Result<Vec<_>, _>>()?,
             None => planners,
         };
+        let status = agents
+            .iter()
+            .map(|a| match a.enter_step {
+                0 => AgentStatus::Active,
+                _ => AgentStatus::Waiting,
+            })
+            .collect();
         let mut sim = Self {
             settings,
             world: World {
                 map,
                 agents,
                 states,
-                status: vec![AgentStatus::Active; n],
+                status,
                 step: 0,
             },
             planners,
@@ -232,6 +239,7 @@ impl Simulation {
     /// Phases 4-6 on the world as moved (or as given, at the start), then the bodies the
     /// next step observes.
     fn settle(&mut self, planner_failed: bool) {
+        goals::enter_waiting(&mut self.world);
         // Collisions first: an agent that arrives by crashing still crashed, even when
         // arriving removes it.
         let collided = collisions::check_collisions(

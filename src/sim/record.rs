@@ -17,6 +17,9 @@ pub enum AgentStatus {
     Frozen,
     /// Gone from the scene (reached its goal under `on_goal: remove`).
     Removed,
+    /// Not in the scene yet: waits at its start until its entry step
+    /// ([`crate::AgentSpec::enter_step`]), absent as a removed agent is.
+    Waiting,
 }
 
 impl AgentStatus {
@@ -27,12 +30,13 @@ impl AgentStatus {
             AgentStatus::Reached => "reached",
             AgentStatus::Frozen => "frozen",
             AgentStatus::Removed => "removed",
+            AgentStatus::Waiting => "waiting",
         }
     }
     /// Still occupies space.
     #[inline]
     pub fn is_present(self) -> bool {
-        self != AgentStatus::Removed
+        !matches!(self, AgentStatus::Removed | AgentStatus::Waiting)
     }
 }
 

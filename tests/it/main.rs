@@ -3,6 +3,7 @@
 
 mod common;
 
+mod agents_entering_later;
 mod cli;
 mod determinism;
 mod documentation;

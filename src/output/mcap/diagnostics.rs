@@ -77,7 +77,7 @@ pub(super) fn schema(names: &[String]) -> String {
             "agent": {"type": "string", "description": "The agent's name"},
             "agent_id": {"type": "integer", "minimum": 0, "description": "The agent's index in the scene"},
             "planner": {"type": "string", "description": "Its planner type"},
-            "agent_status": {"type": "string", "description": "active, reached, frozen or removed"},
+            "agent_status": {"type": "string", "description": "active, reached, frozen, removed or waiting (to enter)"},
             "status": {"type": "string", "description": "The planner's status word (absent when it gave none)"},
             "state": {
                 "type": "object",

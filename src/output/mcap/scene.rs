@@ -53,6 +53,7 @@ pub(super) fn status_name(code: u8) -> &'static str {
         0 => "active",
         1 => "reached",
         2 => "frozen",
+        4 => "waiting",
         _ => "removed",
     }
 }
@@ -226,7 +227,8 @@ pub(super) fn agents_update(
     let mut labels = SceneUpdate::default();
     for (i, a) in meta.agents.iter().enumerate() {
         let code = status[i];
-        if code == 3 {
+        // Removed, or not entered yet: not in the scene.
+        if code >= 3 {
             for u in [&mut bodies, &mut labels] {
                 u.deletions.push(Deletion {
                     timestamp: t,

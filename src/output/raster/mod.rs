@@ -498,7 +498,7 @@ impl<'a> FrameRenderer<'a> {
             let (ka, kb) = (k0 + span * b / buckets, k0 + span * (b + 1) / buckets);
             for &c in &groups {
                 let mut pb = PathBuilder::new();
-                for i in (0..n).filter(|&i| self.colours[i] == c && status[i] != 3) {
+                for i in (0..n).filter(|&i| self.colours[i] == c && status[i] < 3) {
                     let pts = (ka..=kb).map(|k| self.view.pf(&self.replay.states[k * n + i]));
                     polyline(&mut pb, pts);
                 }
@@ -546,7 +546,7 @@ impl<'a> FrameRenderer<'a> {
         let status = self.replay.frame_status(f);
         for rec in self.replay.plans_at(f) {
             let i = rec.agent as usize;
-            if i >= meta.agents.len() || meta.agents[i].planner != "ipg" || status[i] == 3 {
+            if i >= meta.agents.len() || meta.agents[i].planner != "ipg" || status[i] >= 3 {
                 continue;
             }
             let c = self.colour(i);
@@ -573,7 +573,7 @@ impl<'a> FrameRenderer<'a> {
             (x, y, v.len(meta.agents[i].radius).max(1.6))
         };
         for (i, &st) in status.iter().enumerate() {
-            if st == 3 {
+            if st >= 3 {
                 continue;
             }
             let (x, y, r) = body(i);
@@ -607,7 +607,7 @@ impl<'a> FrameRenderer<'a> {
         }
         if self.opts.names_for(meta.agents.len()) {
             for (i, a) in meta.agents.iter().enumerate() {
-                if status[i] == 3 {
+                if status[i] >= 3 {
                     continue;
                 }
                 let (x, y, r) = body(i);

@@ -245,10 +245,11 @@ impl FrameSource for SpooledFrames {
 }
 
 /// Whether frame `f` of an agent's status column is on its drawn path: it is present,
-/// or was removed at that frame.
+/// or was removed at that frame (not while it waits to enter).
 fn is_drawn(status: &[u8], f: usize) -> bool {
     let removed = status_code(crate::sim::AgentStatus::Removed);
-    status[f] != removed || f == 0 || status[f - 1] != removed
+    let waiting = status_code(crate::sim::AgentStatus::Waiting);
+    status[f] != waiting && (status[f] != removed || f == 0 || status[f - 1] != removed)
 }
 
 /// Calls `each(i, path)` with every agent's drawn path, `(step, x, y)` of each frame

@@ -189,6 +189,7 @@ pub fn status_code(s: AgentStatus) -> u8 {
         AgentStatus::Reached => 1,
         AgentStatus::Frozen => 2,
         AgentStatus::Removed => 3,
+        AgentStatus::Waiting => 4,
     }
 }
 

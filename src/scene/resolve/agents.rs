@@ -69,8 +69,10 @@ impl Resolver<'_> {
             near.dedup();
             for prev in near.iter().map(|&k| &agents[k]) {
                 let d = (prev.start.position() - a.start.position()).norm();
-                // Touching is not overlapping, as in the simulation's contact test.
-                let overlap = prev.spec.radius + a.spec.radius - d > CONTACT_TOLERANCE;
+                // Touching is not overlapping, as in the simulation's contact test. Agents
+                // entering at other times are never at their starts together.
+                let overlap = prev.spec.enter_step == a.spec.enter_step
+                    && prev.spec.radius + a.spec.radius - d > CONTACT_TOLERANCE;
                 if overlap && file.on_collision == OnCollision::Continue {
                     // A recorded crowd state: contacts are let pass, so the run can start.
                     tracing::warn!(
