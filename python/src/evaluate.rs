@@ -45,31 +45,28 @@ pub fn evaluate<'py>(
     replays: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let keep = crate::evaluation::keep_replays(replays.as_deref())?;
-    let parsed = parse_mixes(&mixes)?;
-    let seeds = parse_seeds(seeds)?;
-    let registry = crate::scene::registry(&plugins)?;
-    let opts = ipgsim::eval::EvalOptions {
+    let mut opts = EvalArgs {
         scene,
-        mixes: parsed,
-        agents,
-        seeds: seeds.0..seeds.1,
         out,
+        mixes: &mixes,
+        agents,
+        seeds,
         ablate,
         steps,
         solo,
-        registry: Some(registry),
+        plugins: &plugins,
         recording,
-        progress: progress.map(|cb| {
-            ipgsim::eval::ProgressObserver::new(move |p| {
-                Python::attach(|py| {
-                    if let Err(e) = cb.call1(py, (p.done, p.total)) {
-                        e.print(py);
-                    }
-                });
-            })
-        }),
-        ..Default::default()
-    };
+    }
+    .options()?;
+    opts.progress = progress.map(|cb| {
+        ipgsim::eval::ProgressObserver::new(move |p| {
+            Python::attach(|py| {
+                if let Err(e) = cb.call1(py, (p.done, p.total)) {
+                    e.print(py);
+                }
+            });
+        })
+    });
     let pool = pool(threads)?;
     let run = || {
         let report = ipgsim::eval::evaluate(&opts)?;
@@ -95,8 +92,42 @@ pub fn evaluate<'py>(
     Ok(d)
 }
 
+/// The arguments `evaluate` and `Evaluation` share, as Python gives them.
+pub(crate) struct EvalArgs<'a, 'py> {
+    pub scene: String,
+    pub out: PathBuf,
+    pub mixes: &'a [Bound<'py, PyAny>],
+    pub agents: Option<usize>,
+    pub seeds: Option<Bound<'py, PyAny>>,
+    pub ablate: Vec<String>,
+    pub steps: Option<u64>,
+    pub solo: bool,
+    pub plugins: &'a [String],
+    pub recording: Option<PathBuf>,
+}
+
+impl EvalArgs<'_, '_> {
+    /// The CLI's options for these arguments (the plugins loaded into a registry).
+    pub(crate) fn options(self) -> PyResult<ipgsim::eval::EvalOptions> {
+        let seeds = parse_seeds(self.seeds)?;
+        Ok(ipgsim::eval::EvalOptions {
+            scene: self.scene,
+            mixes: parse_mixes(self.mixes)?,
+            agents: self.agents,
+            seeds: seeds.0..seeds.1,
+            out: self.out,
+            ablate: self.ablate,
+            steps: self.steps,
+            solo: self.solo,
+            registry: Some(crate::scene::registry(self.plugins)?),
+            recording: self.recording,
+            ..Default::default()
+        })
+    }
+}
+
 /// `mixes` as the CLI reads `--mix`: each a comma-separated string or a list of names.
-pub(crate) fn parse_mixes(mixes: &[Bound<'_, PyAny>]) -> PyResult<Vec<Vec<String>>> {
+fn parse_mixes(mixes: &[Bound<'_, PyAny>]) -> PyResult<Vec<Vec<String>>> {
     let mut parsed = Vec::new();
     for m in mixes {
         let profiles: Vec<String> = match m.extract::<String>() {
@@ -117,7 +148,7 @@ pub(crate) fn parse_mixes(mixes: &[Bound<'_, PyAny>]) -> PyResult<Vec<Vec<String
 }
 
 /// `seeds` as a range of step 1 or a `(start, stop)` pair (default `0..20`), not empty.
-pub(crate) fn parse_seeds(seeds: Option<Bound<'_, PyAny>>) -> PyResult<(u64, u64)> {
+fn parse_seeds(seeds: Option<Bound<'_, PyAny>>) -> PyResult<(u64, u64)> {
     let seeds: (u64, u64) = match seeds {
         None => (0, 20),
         Some(s) => match s.extract::<(u64, u64)>() {

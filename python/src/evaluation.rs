@@ -13,7 +13,7 @@ use pyo3::types::{PyBytes, PyDict};
 use ipgsim::output::eval_replays::{KeepReplays, write_eval_replays};
 
 use crate::errors;
-use crate::evaluate::{parse_mixes, parse_seeds, report_dict};
+use crate::evaluate::{EvalArgs, report_dict};
 
 /// `replays` as `--replays` reads it: `None`/`"none"`, `"failures"`, `"all"`.
 pub(crate) fn keep_replays(replays: Option<&str>) -> PyResult<KeepReplays> {
@@ -60,22 +60,19 @@ impl Evaluation {
         plugins: Vec<String>,
         recording: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let mixes = parse_mixes(&mixes)?;
-        let seeds = parse_seeds(seeds)?;
-        let registry = crate::scene::registry(&plugins)?;
-        let opts = ipgsim::eval::EvalOptions {
+        let opts = EvalArgs {
             scene,
-            mixes,
-            agents,
-            seeds: seeds.0..seeds.1,
             out,
+            mixes: &mixes,
+            agents,
+            seeds,
             ablate,
             steps,
             solo,
-            registry: Some(registry),
+            plugins: &plugins,
             recording,
-            ..Default::default()
-        };
+        }
+        .options()?;
         let inner = py
             .detach(|| ipgsim::eval::Evaluation::prepare(&opts))
             .map_err(eval_err)?;
